@@ -1,0 +1,55 @@
+"""Scenes declared as data: the 10 training scenes, the unseen L2 looks and the L4 kitchen.
+
+A scene is applied at reset through model fields (materials, lights, fixture placement), so
+every scene and level shares one compiled model.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class Scene:
+    """One kitchen look and layout.
+
+    name: identifier stored with every demonstration (``scene_k``).
+    table, wall: material names from ``kitchen.SURFACE_MATERIALS``.
+    light: (key light intensity, key light x offset, key light y offset).
+    fixtures: body name -> (dx, dy) offset from the default layout, metres.
+    distractors: objects placed on free table spots when a task leaves room.
+    mirror: swap the drawer cabinet and the oven sides (the L4 kitchen's other layout).
+    """
+
+    name: str
+    table: str
+    wall: str
+    light: tuple[float, float, float] = (0.7, 0.0, 0.0)
+    fixtures: dict = field(default_factory=dict)
+    distractors: tuple[str, ...] = ()
+    mirror: bool = False
+
+
+TRAIN_SCENES: tuple[Scene, ...] = (
+    Scene("scene_1", "table_wood", "wall_cream"),
+    Scene("scene_2", "table_white", "wall_cream", (0.8, 0.2, 0.1), {"cabinet": (0.02, 0.0)}),
+    Scene("scene_3", "table_grey", "wall_blue", (0.6, -0.2, 0.0), {"oven": (0.02, -0.02)}, ("d_train_0",)),
+    Scene("scene_4", "table_beige", "wall_tiles", (0.75, 0.0, 0.3), {"toaster": (0.02, -0.03)}),
+    Scene("scene_5", "table_wood", "wall_blue", (0.65, 0.3, -0.2), {"cabinet": (-0.02, 0.02)}, ("d_train_1",)),
+    Scene("scene_6", "table_white", "wall_tiles", (0.7, -0.3, 0.2), {"oven": (-0.02, 0.02)}),
+    Scene("scene_7", "table_grey", "wall_cream", (0.85, 0.1, -0.3), {"wipe_area": (0.02, 0.0)}, ("d_train_0", "d_train_1")),
+    Scene("scene_8", "table_beige", "wall_blue", (0.6, 0.0, 0.0), {"cabinet": (0.0, -0.02), "oven": (0.0, 0.02)}),
+    Scene("scene_9", "table_wood", "wall_tiles", (0.7, 0.2, 0.3), {"toaster": (-0.02, 0.02)}, ("d_train_1",)),
+    Scene("scene_10", "table_grey", "wall_cream", (0.8, -0.1, -0.1), {"cabinet": (0.02, 0.02), "oven": (0.02, 0.0)}),
+)
+
+#: L2: unseen backgrounds (materials never used in training) and unseen distractors.
+L2_TABLES = ("new_table_red", "new_table_green", "new_table_stripes")
+L2_WALLS = ("new_wall_purple", "new_wall_tiles")
+L2_DISTRACTORS = ("d_new_0", "d_new_1", "d_new_2", "d_new_3")
+
+#: L4: a kitchen never seen: the cabinet and the oven swap sides, new textures and light.
+L4_SCENE = Scene("kitchen_l4", "new_table_stripes", "new_wall_purple", (0.55, 0.3, 0.3),
+                 {"cabinet": (0.02, 0.0), "oven": (-0.02, 0.0), "toaster": (0.0, 0.0)}, (), mirror=True)
+
+SCENES = {s.name: s for s in TRAIN_SCENES + (L4_SCENE,)}
