@@ -1,0 +1,275 @@
+"""The small interface every policy speaks, and the pieces every policy shares.
+
+A policy is an ``nn.Module`` built from a config dataclass and a normalisation-statistics dict:
+
+* ``loss(batch) -> (loss, logs)`` for training (``forward`` is ``loss``, so DDP can wrap it),
+* ``reset()`` at the start of every episode,
+* ``act(obs) -> np.ndarray (action_dim,)`` for one environment, ``act_batch`` for several.
+
+The batch contract (what the data layer's Dataset yields; a batch is its default collation):
+
+==============  =========================  =====================================================
+key             dtype, shape               meaning
+==============  =========================  =====================================================
+``images``      uint8 (B, 4, 3, H, W)      cameras in ``POLICY_CAMERA_ORDER`` (left, top, right,
+                                           wrist)
+``qpos``        float32 (B, 7)             joint positions, already normalised
+``actions``     float32 (B, chunk, 8)      action chunk, normalised, zeros past the episode end
+``action_pad``  bool (B, chunk)            True where the chunk runs past the episode end
+``lang``        float32 (B, 384)           unit-norm instruction embedding
+``task_index``  int64 (B,)                 task id (bookkeeping; MT-ACT does not read it)
+==============  =========================  =====================================================
+
+Normalisation statistics travel as a plain dict ``{"action_mean": [8], "action_std": [8],
+"qpos_mean": [7], "qpos_std": [7]}`` (the dict form of ``roboagent_study.data.dataset.NormStats``),
+so checkpoints hold plain containers only.
+"""
+
+from __future__ import annotations
+
+import abc
+import dataclasses
+from collections.abc import Iterable, Mapping
+from typing import Any, ClassVar
+
+import numpy as np
+import torch
+from torch import Tensor, nn
+
+from roboagent_study.constants import POLICY_CAMERA_ORDER, QP_ARM, RGB_KEYS
+
+# Batch keys (the contract above). Kept here until the data layer moves them to constants.py.
+IMAGES = "images"
+QPOS = "qpos"
+ACTIONS = "actions"
+ACTION_PAD = "action_pad"
+LANG = "lang"
+TASK_INDEX = "task_index"
+
+#: Observation key the evaluator adds to the env observation: the (384,) instruction embedding.
+OBS_LANG = "lang"
+
+NORM_STATS_KEYS = ("action_mean", "action_std", "qpos_mean", "qpos_std")
+
+
+# ---------------------------------------------------------------------------------------------
+# Config helpers
+# ---------------------------------------------------------------------------------------------
+def _is_tuple_field(field: dataclasses.Field) -> bool:
+    return "tuple" in str(field.type)
+
+
+def config_from_dict(config_class: type, params: Mapping[str, Any] | None):
+    """Build ``config_class`` from a params dict; unknown keys raise a ValueError listing the
+    valid ones. Lists become tuples for tuple fields, so a JSON/YAML round trip is lossless."""
+    params = dict(params or {})
+    valid = [f.name for f in dataclasses.fields(config_class)]
+    unknown = sorted(set(params) - set(valid))
+    if unknown:
+        raise ValueError(
+            f"unknown {config_class.__name__} option(s) {unknown}; valid options: {valid}"
+        )
+    kwargs = {}
+    for f in dataclasses.fields(config_class):
+        if f.name in params:
+            value = params[f.name]
+            if _is_tuple_field(f) and isinstance(value, list):
+                value = tuple(value)
+            kwargs[f.name] = value
+    return config_class(**kwargs)
+
+
+def config_to_dict(config) -> dict[str, Any]:
+    """The plain-container (JSON-friendly) form of a config dataclass: tuples become lists."""
+
+    def plain(v):
+        if isinstance(v, (tuple, list)):
+            return [plain(x) for x in v]
+        return v
+
+    return {f.name: plain(getattr(config, f.name)) for f in dataclasses.fields(config)}
+
+
+# ---------------------------------------------------------------------------------------------
+# Normalisation
+# ---------------------------------------------------------------------------------------------
+def validate_norm_stats(stats: Mapping[str, Any], action_dim: int, qpos_dim: int) -> dict:
+    """Check a norm-stats dict against the policy's dimensions; return it as float lists."""
+    if hasattr(stats, "to_dict") and not isinstance(stats, Mapping):
+        stats = stats.to_dict()  # tolerate the NormStats object itself
+    if not isinstance(stats, Mapping):
+        raise ValueError(f"norm stats must be a dict with keys {NORM_STATS_KEYS}, got {type(stats)}")
+    missing = [k for k in NORM_STATS_KEYS if k not in stats]
+    if missing:
+        raise ValueError(f"norm stats lack {missing}; expected keys {list(NORM_STATS_KEYS)}")
+    out = {}
+    for key in NORM_STATS_KEYS:
+        values = np.asarray(stats[key], dtype=np.float64).reshape(-1)
+        want = action_dim if key.startswith("action") else qpos_dim
+        if values.shape[0] != want:
+            what = "action_dim" if key.startswith("action") else "qpos_dim"
+            raise ValueError(
+                f"norm stats {key!r} has {values.shape[0]} entries but the policy config has "
+                f"{what}={want} (data of another action/proprioception size?)"
+            )
+        if not np.all(np.isfinite(values)):
+            raise ValueError(f"norm stats {key!r} has non-finite values: {values.tolist()}")
+        if key.endswith("std") and np.any(values <= 0):
+            raise ValueError(f"norm stats {key!r} must be positive, got {values.tolist()}")
+        out[key] = [float(v) for v in values]
+    return out
+
+
+class Normalizer(nn.Module):
+    """Mean/std normalisation of proprioception and actions with small tensors.
+
+    The buffers are not persistent: the checkpoint carries the stats dict itself, which is the
+    single source of truth, and the policy rebuilds these tensors from it.
+    """
+
+    def __init__(self, stats: Mapping[str, list[float]]):
+        super().__init__()
+        for key in NORM_STATS_KEYS:
+            self.register_buffer(key, torch.tensor(stats[key], dtype=torch.float32), persistent=False)
+
+    def normalize_qpos(self, qpos: Tensor) -> Tensor:
+        return (qpos - self.qpos_mean) / self.qpos_std
+
+    def normalize_action(self, action: Tensor) -> Tensor:
+        return (action - self.action_mean) / self.action_std
+
+    def unnormalize_action(self, action: Tensor) -> Tensor:
+        return action * self.action_std + self.action_mean
+
+
+# ---------------------------------------------------------------------------------------------
+# Observations
+# ---------------------------------------------------------------------------------------------
+def stack_observation(obs: Mapping[str, Any], batched: bool) -> dict[str, Tensor]:
+    """Env observation(s) -> policy tensors (qpos *not* yet normalised).
+
+    Args:
+        obs: ``rgb_left/rgb_top/rgb_right/rgb_wrist`` uint8 (H, W, 3), ``qp_arm`` (7,) and
+            ``lang`` (384,); with ``batched=True`` every entry has a leading env dimension N.
+            ``qp_ee`` may be present and is ignored: the released MT-ACT proprioception is the
+            7 arm joints only.
+    Returns:
+        ``images`` uint8 (N, 4, 3, H, W) in ``POLICY_CAMERA_ORDER``, ``qpos`` float32 (N, 7),
+        ``lang`` float32 (N, 384).
+    """
+    needed = [RGB_KEYS[c] for c in POLICY_CAMERA_ORDER] + [QP_ARM, OBS_LANG]
+    missing = [k for k in needed if k not in obs]
+    if missing:
+        raise ValueError(f"observation lacks {missing} (has {sorted(obs)})")
+    cams = []
+    for cam in POLICY_CAMERA_ORDER:
+        img = np.asarray(obs[RGB_KEYS[cam]])
+        if not batched:
+            img = img[None]
+        if img.ndim != 4 or img.shape[-1] != 3:
+            raise ValueError(f"{RGB_KEYS[cam]} must be (H, W, 3) per env, got {img.shape[1:]}")
+        if img.dtype != np.uint8:
+            raise ValueError(f"{RGB_KEYS[cam]} must be uint8, got {img.dtype}")
+        cams.append(torch.from_numpy(np.ascontiguousarray(img)).permute(0, 3, 1, 2))
+    qpos = torch.as_tensor(np.asarray(obs[QP_ARM], dtype=np.float32))
+    lang = torch.as_tensor(np.asarray(obs[OBS_LANG], dtype=np.float32))
+    if not batched:
+        qpos, lang = qpos[None], lang[None]
+    return {IMAGES: torch.stack(cams, dim=1), QPOS: qpos, LANG: lang}
+
+
+# ---------------------------------------------------------------------------------------------
+# The interface
+# ---------------------------------------------------------------------------------------------
+class Policy(nn.Module, abc.ABC):
+    """Base class of every registered policy.
+
+    Subclasses set ``name`` (the registry key), ``config_class`` (a dataclass built by
+    ``config_from_dict``) and ``log_keys`` (the names in the logs dict ``loss`` returns), and
+    implement ``loss``, ``reset`` and ``act_batch``.
+    """
+
+    name: ClassVar[str] = ""
+    config_class: ClassVar[type]
+    log_keys: ClassVar[tuple[str, ...]] = ()
+
+    def __init__(self, config, norm_stats: Mapping[str, Any]):
+        super().__init__()
+        if not isinstance(config, self.config_class):
+            raise TypeError(f"{type(self).__name__} needs a {self.config_class.__name__}")
+        self.config = config
+        self.norm_stats = validate_norm_stats(norm_stats, config.action_dim, config.qpos_dim)
+        self.normalizer = Normalizer(self.norm_stats)
+
+    # --- training ---------------------------------------------------------------------------
+    def forward(self, batch: Mapping[str, Tensor]) -> tuple[Tensor, dict[str, float]]:
+        """Same as ``loss``: lets ``DistributedDataParallel`` wrap the policy."""
+        return self.loss(batch)
+
+    @abc.abstractmethod
+    def loss(self, batch: Mapping[str, Tensor]) -> tuple[Tensor, dict[str, float]]:
+        """Scalar training loss on a batch (the contract in the module docstring) and a dict of
+        floats to log (keys ``log_keys``)."""
+
+    def check_batch(self, batch: Mapping[str, Tensor]) -> None:
+        """Raise a ValueError when a batch does not fit this policy's config (default: none)."""
+
+    def backbone_parameters(self) -> list[nn.Parameter]:
+        """Parameters that take the trainer's ``backbone_lr`` (default: none)."""
+        return []
+
+    # --- execution --------------------------------------------------------------------------
+    @abc.abstractmethod
+    def reset(self) -> None:
+        """Forget the state of the last episode (action queues, aggregation buffers)."""
+
+    @abc.abstractmethod
+    def act_batch(self, obs: Mapping[str, Any]) -> np.ndarray:
+        """Actions (N, action_dim), un-normalised, for N environments stepped in lockstep."""
+
+    def act(self, obs: Mapping[str, Any]) -> np.ndarray:
+        """The action (action_dim,) for one environment's observation dict."""
+        batched = {k: (np.asarray(v)[None] if k in _OBS_ARRAY_KEYS else v) for k, v in obs.items()}
+        return self.act_batch(batched)[0]
+
+    # --- bookkeeping ------------------------------------------------------------------------
+    def config_dict(self) -> dict[str, Any]:
+        return config_to_dict(self.config)
+
+    @property
+    def device(self) -> torch.device:
+        for p in self.parameters():
+            return p.device
+        return torch.device("cpu")
+
+
+_OBS_ARRAY_KEYS = frozenset([RGB_KEYS[c] for c in POLICY_CAMERA_ORDER] + [QP_ARM, OBS_LANG])
+
+
+def check_shape(name: str, tensor: Tensor, expected: Iterable[int | None], meaning: str) -> None:
+    """ValueError unless ``tensor.shape`` matches ``expected`` (None = any size)."""
+    expected = tuple(expected)
+    shape = tuple(tensor.shape)
+    ok = len(shape) == len(expected) and all(e is None or e == s for e, s in zip(expected, shape))
+    if not ok:
+        want = "(" + ", ".join("*" if e is None else str(e) for e in expected) + ")"
+        raise ValueError(f"batch[{name!r}] has shape {shape}, expected {want}: {meaning}")
+
+
+__all__ = [
+    "ACTIONS",
+    "ACTION_PAD",
+    "IMAGES",
+    "LANG",
+    "NORM_STATS_KEYS",
+    "Normalizer",
+    "OBS_LANG",
+    "Policy",
+    "QPOS",
+    "TASK_INDEX",
+    "check_shape",
+    "config_from_dict",
+    "config_to_dict",
+    "stack_observation",
+    "validate_norm_stats",
+]

@@ -1,0 +1,133 @@
+"""Training entry point: ``python -m roboagent_study.training.train --config X.yaml ...``.
+
+Works alone or under ``torchrun --nproc_per_node N`` (one process per data-parallel rank). The
+``roboagent-study train`` sub-command calls the same ``run_training``.
+
+The config file (YAML or JSON) has three sections::
+
+    policy:  {name: mt_act, params: {chunk_size: 20, ...}}   # registry name + its config
+    trainer: {epochs: 2000, batch_size: 8, lr: 1.0e-5, ...}  # TrainerConfig
+    data:    {kind: roboset, val_fraction: 0.2, ...}          # see training.datasets
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+CONFIG_SECTIONS = ("policy", "trainer", "data")
+RUN_CONFIG = "run_config.json"
+
+
+def load_config_file(path: str | os.PathLike) -> dict[str, Any]:
+    import yaml  # YAML is a superset of JSON: one loader for both
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no config file at {path}")
+    config = yaml.safe_load(path.read_text())
+    if not isinstance(config, dict):
+        raise ValueError(f"{path} must hold a mapping with sections {list(CONFIG_SECTIONS)}")
+    return config
+
+
+def _split_config(config: Mapping[str, Any]) -> tuple[str, dict, dict, dict]:
+    unknown = sorted(set(config) - set(CONFIG_SECTIONS))
+    if unknown:
+        raise ValueError(f"unknown config section(s) {unknown}; valid sections: {list(CONFIG_SECTIONS)}")
+    policy = dict(config.get("policy") or {})
+    bad = sorted(set(policy) - {"name", "params"})
+    if bad:
+        raise ValueError(f"unknown key(s) {bad} in the policy section; valid keys: ['name', 'params']")
+    if "name" not in policy:
+        raise ValueError("the policy section needs a `name` (e.g. mt_act)")
+    return policy["name"], dict(policy.get("params") or {}), dict(config.get("trainer") or {}), dict(
+        config.get("data") or {}
+    )
+
+
+def run_training(
+    config: Mapping[str, Any],
+    data_dir: str | os.PathLike | None,
+    run_dir: str | os.PathLike,
+    resume: bool = False,
+):
+    """Validate the config, build data, policy and trainer, train; returns a ``TrainResult``.
+
+    Every option is checked before any data is read or any step is taken."""
+    from roboagent_study.policies.registry import make_config, make_policy
+    from roboagent_study.training.datasets import build_datasets
+    from roboagent_study.training.trainer import Trainer, TrainerConfig, seed_everything
+
+    name, params, trainer_params, data_params = _split_config(config)
+    policy_config = make_config(name, params)
+    trainer_config = TrainerConfig.from_dict(trainer_params)
+    bundle = build_datasets(data_params, data_dir, chunk_size=policy_config.chunk_size)
+
+    seed_everything(trainer_config.seed)  # identical initial weights on every rank
+    policy = make_policy(name, params, bundle.norm_stats)
+    trainer = Trainer(policy, bundle.train, bundle.val, trainer_config, run_dir, resume=resume)
+    if trainer.dist.main:
+        record = {"config": dict(config), "data_dir": None if data_dir is None else str(data_dir),
+                  "task_names": bundle.task_names, "n_train": len(bundle.train),
+                  "n_val": 0 if bundle.val is None else len(bundle.val)}
+        (Path(run_dir) / RUN_CONFIG).write_text(json.dumps(record, indent=2, default=str))
+    return trainer.fit()
+
+
+def add_train_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--config", required=True, help="YAML or JSON file: policy / trainer / data sections")
+    parser.add_argument("--data", default=None, help="dataset folder (not needed for data kind 'synthetic')")
+    parser.add_argument("--run-dir", required=True, help="output folder: checkpoints, metrics.csv")
+    parser.add_argument("--resume", action="store_true", help="continue the run in --run-dir from last.pt")
+
+
+def _init_distributed(config: Mapping[str, Any]) -> bool:
+    """Join the torchrun process group when launched with WORLD_SIZE > 1."""
+    if int(os.environ.get("WORLD_SIZE", "1")) <= 1:
+        return False
+    import torch
+    import torch.distributed as dist
+
+    device = dict(config.get("trainer") or {}).get("device", "auto")
+    backend = "nccl" if device != "cpu" and torch.cuda.is_available() else "gloo"
+    dist.init_process_group(backend=backend)
+    return True
+
+
+def run_from_args(args: argparse.Namespace) -> int:
+    config = load_config_file(args.config)
+    distributed = _init_distributed(config)
+    try:
+        result = run_training(config, args.data, args.run_dir, resume=args.resume)
+    finally:
+        if distributed:
+            import torch.distributed as dist
+
+            dist.destroy_process_group()
+    if int(os.environ.get("RANK", "0")) == 0:
+        best = "none" if result.best_metric is None else f"{result.best_metric:.5f}"
+        print(f"trained {result.global_step} steps ({result.stop_reason}); best {best}; "
+              f"last checkpoint {result.last_checkpoint}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m roboagent_study.training.train", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_train_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return run_from_args(args)
+    except (ValueError, FileNotFoundError) as err:
+        print(f"train: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

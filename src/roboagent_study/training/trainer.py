@@ -1,0 +1,587 @@
+"""One trainer for every registered policy.
+
+AdamW (optionally a separate backbone learning rate), gradient clipping, a constant or
+warmup + cosine learning-rate schedule, a validation loss every ``eval_every_epochs`` epochs,
+``best.pt`` (lowest validation loss) and ``last.pt`` checkpoints, ``metrics.csv`` and a tqdm
+bar. Seeded and deterministic on the CPU: ``resume=True`` continues an interrupted run to the
+same weights an uninterrupted run reaches, also from the middle of an epoch. (With
+``num_workers > 0`` and a dataset that draws random numbers, e.g. augmentation, a mid-epoch
+resume restarts the workers' random streams, so it is exact only at epoch boundaries.)
+
+Data parallel: run the entry point under ``torchrun --nproc_per_node N``; the trainer notices
+the initialised process group, wraps the policy in ``DistributedDataParallel`` (gloo on the CPU)
+and shards every epoch with a ``DistributedSampler``. ``batch_size`` is the *global* batch,
+split evenly across the processes, so N processes follow the same schedule as one.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import math
+import os
+import random
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import torch.distributed as dist
+from torch.utils.data import DataLoader, Dataset, DistributedSampler, Sampler, default_collate
+from tqdm.auto import tqdm
+
+from roboagent_study.policies.base import QPOS, Policy, config_from_dict, config_to_dict
+from roboagent_study.training.checkpoint import (
+    capture_rng_state,
+    load_checkpoint,
+    restore_rng_state,
+    save_checkpoint,
+)
+
+LR_SCHEDULES = ("constant", "cosine")
+LAST, BEST = "last.pt", "best.pt"
+METRICS = "metrics.csv"
+METRIC_COLUMNS = ("epoch", "step", "train_loss", "val_loss", "lr", "samples_per_s", "wall_s", "grad_norm")
+
+#: Trainer options that may differ when resuming; every other one must match the checkpoint.
+RESUMABLE_CHANGES = frozenset({
+    "epochs", "max_steps", "time_budget_min", "checkpoint_every_steps", "log_every_steps",
+    "eval_every_epochs", "num_workers", "device", "num_threads", "progress",
+})
+
+
+@dataclass
+class TrainerConfig:
+    """How to train (shared by every policy).
+
+    epochs: passes over the training set (paper: 2000).
+    max_steps: stop after this many optimizer steps (None: epochs decide); whichever comes
+        first ends the run.
+    batch_size: global batch size, split across DDP processes (paper table: 8; release: 64).
+    val_batch_size: batch size of the validation pass (None: batch_size).
+    lr: AdamW learning rate (paper: 1e-5).
+    backbone_lr: learning rate of the policy's ``backbone_parameters()`` (None: lr).
+    weight_decay: AdamW weight decay (release: 1e-4), on every parameter as in the release.
+    grad_clip_norm: clip the global gradient norm to this (None: no clipping; the release does
+        not clip, 10 is LeRobot's default and only bites on rare spikes).
+    lr_schedule: "constant" (the release) or "cosine" (decay to ``min_lr_ratio * lr`` at the
+        last step), both after ``warmup_steps`` of linear warm-up.
+    warmup_steps: optimizer steps of linear warm-up from 0.
+    min_lr_ratio: the cosine schedule's final learning rate as a fraction of lr.
+    num_workers: DataLoader worker processes per training process.
+    seed: seeds parameters' training noise (dropout, CVAE sampling), shuffling and workers.
+    eval_every_epochs: validation loss every this many epochs (and at the end of the run).
+    time_budget_min: stop cleanly (validate, save) once the run's wall time, resumed segments
+        included, passes this many minutes (None: no budget).
+    checkpoint_every_steps: also write ``last.pt`` every this many steps (None: at epoch ends).
+    log_every_steps: write a training row to metrics.csv every this many steps.
+    device: "auto" (CUDA when available), "cpu" or "cuda".
+    num_threads: torch intra-op threads (None: leave torch's choice).
+    deterministic: ``torch.use_deterministic_algorithms(True, warn_only=True)`` during fit.
+    progress: show the tqdm bar (rank 0 only).
+    """
+
+    epochs: int = 2000
+    max_steps: int | None = None
+    batch_size: int = 8
+    val_batch_size: int | None = None
+    lr: float = 1e-5
+    backbone_lr: float | None = None
+    weight_decay: float = 1e-4
+    grad_clip_norm: float | None = 10.0
+    lr_schedule: str = "constant"
+    warmup_steps: int = 0
+    min_lr_ratio: float = 0.0
+    num_workers: int = 0
+    seed: int = 0
+    eval_every_epochs: int = 1
+    time_budget_min: float | None = None
+    checkpoint_every_steps: int | None = None
+    log_every_steps: int = 10
+    device: str = "auto"
+    num_threads: int | None = None
+    deterministic: bool = True
+    progress: bool = True
+
+    def __post_init__(self) -> None:
+        def need(cond: bool, msg: str) -> None:
+            if not cond:
+                raise ValueError(msg)
+
+        need(self.epochs >= 1, f"epochs must be >= 1, got {self.epochs}")
+        need(self.max_steps is None or self.max_steps >= 1, f"max_steps must be >= 1 or null, got {self.max_steps}")
+        need(self.batch_size >= 1, f"batch_size must be >= 1, got {self.batch_size}")
+        need(self.val_batch_size is None or self.val_batch_size >= 1,
+             f"val_batch_size must be >= 1 or null, got {self.val_batch_size}")
+        need(self.lr > 0, f"lr must be > 0, got {self.lr}")
+        need(self.backbone_lr is None or self.backbone_lr >= 0, f"backbone_lr must be >= 0, got {self.backbone_lr}")
+        need(self.weight_decay >= 0, f"weight_decay must be >= 0, got {self.weight_decay}")
+        need(self.grad_clip_norm is None or self.grad_clip_norm > 0,
+             f"grad_clip_norm must be > 0 or null, got {self.grad_clip_norm}")
+        need(self.lr_schedule in LR_SCHEDULES, f"lr_schedule must be one of {LR_SCHEDULES}, got {self.lr_schedule!r}")
+        need(self.warmup_steps >= 0, f"warmup_steps must be >= 0, got {self.warmup_steps}")
+        need(0 <= self.min_lr_ratio <= 1, f"min_lr_ratio must be in [0, 1], got {self.min_lr_ratio}")
+        need(self.num_workers >= 0, f"num_workers must be >= 0, got {self.num_workers}")
+        need(self.eval_every_epochs >= 1, f"eval_every_epochs must be >= 1, got {self.eval_every_epochs}")
+        need(self.time_budget_min is None or self.time_budget_min >= 0,
+             f"time_budget_min must be >= 0 or null, got {self.time_budget_min}")
+        need(self.checkpoint_every_steps is None or self.checkpoint_every_steps >= 1,
+             f"checkpoint_every_steps must be >= 1 or null, got {self.checkpoint_every_steps}")
+        need(self.log_every_steps >= 1, f"log_every_steps must be >= 1, got {self.log_every_steps}")
+        need(self.device in ("auto", "cpu", "cuda"), f"device must be auto, cpu or cuda, got {self.device!r}")
+        need(self.num_threads is None or self.num_threads >= 1, f"num_threads must be >= 1, got {self.num_threads}")
+
+    @classmethod
+    def from_dict(cls, params: Mapping[str, Any] | None) -> TrainerConfig:
+        return config_from_dict(cls, params)
+
+
+@dataclass
+class TrainResult:
+    run_dir: Path
+    last_checkpoint: Path
+    best_checkpoint: Path | None
+    global_step: int
+    epoch: int
+    best_metric: float | None
+    stop_reason: str  # "epochs" | "max_steps" | "time_budget"
+    wall_s: float
+
+
+def seed_everything(seed: int) -> None:
+    random.seed(seed)
+    np.random.seed(seed % 2**32)
+    torch.manual_seed(seed)
+
+
+def _seed_worker(worker_id: int) -> None:  # DataLoader workers: numpy / random from torch's seed
+    seed = torch.initial_seed() % 2**32
+    np.random.seed(seed)
+    random.seed(seed)
+
+
+class _SkipSampler(Sampler):
+    """The first ``skip`` indices of ``sampler`` left out: resumes an epoch mid-way."""
+
+    def __init__(self, sampler: Sampler, skip: int):
+        self.sampler, self.skip = sampler, skip
+
+    def __iter__(self):
+        return itertools.islice(iter(self.sampler), self.skip, None)
+
+    def __len__(self) -> int:
+        return max(0, len(self.sampler) - self.skip)
+
+
+def _lr_lambda(schedule: str, warmup: int, total: int, min_ratio: float):
+    def factor(step: int) -> float:  # step = optimizer steps taken so far
+        if warmup and step < warmup:
+            return (step + 1) / warmup
+        if schedule == "constant":
+            return 1.0
+        progress = min(1.0, (step - warmup) / max(1, total - warmup))
+        return min_ratio + (1 - min_ratio) * 0.5 * (1 + math.cos(math.pi * progress))
+
+    return factor
+
+
+@dataclass
+class _DistInfo:
+    world_size: int = 1
+    rank: int = 0
+    local_rank: int = 0
+
+    @classmethod
+    def current(cls) -> _DistInfo:
+        if dist.is_available() and dist.is_initialized():
+            return cls(dist.get_world_size(), dist.get_rank(), int(os.environ.get("LOCAL_RANK", 0)))
+        return cls()
+
+    @property
+    def main(self) -> bool:
+        return self.rank == 0
+
+
+class Trainer:
+    """Train ``policy`` on ``train_dataset`` (items follow the batch contract of
+    ``policies.base``), validating on ``val_dataset`` (may be None or empty), writing to
+    ``run_dir``.
+
+    ``resume=True`` continues from ``run_dir/last.pt`` (a fresh start if there is none); without
+    it a run folder that already holds a checkpoint is refused rather than overwritten. The
+    trainer re-seeds the global RNGs (``seed + rank``) when it is built.
+    """
+
+    def __init__(
+        self,
+        policy: Policy,
+        train_dataset: Dataset,
+        val_dataset: Dataset | None,
+        config: TrainerConfig,
+        run_dir: str | os.PathLike,
+        resume: bool = False,
+    ):
+        self.cfg = cfg = config
+        self.dist = _DistInfo.current()
+        self.run_dir = Path(run_dir)
+        self.policy = policy
+        self.train_dataset, self.val_dataset = train_dataset, val_dataset
+
+        if cfg.batch_size % self.dist.world_size:
+            raise ValueError(
+                f"batch_size={cfg.batch_size} must be divisible by the number of processes "
+                f"({self.dist.world_size})"
+            )
+        self.rank_batch = cfg.batch_size // self.dist.world_size
+        val_bs = cfg.val_batch_size or cfg.batch_size
+        self.rank_val_batch = max(1, val_bs // self.dist.world_size)
+        if len(train_dataset) == 0:
+            raise ValueError("the training set is empty")
+        self._check_data(train_dataset, "training")
+        if val_dataset is not None and len(val_dataset) > 0:
+            self._check_data(val_dataset, "validation")
+
+        if cfg.device == "auto":
+            dev = "cuda" if torch.cuda.is_available() else "cpu"
+        else:
+            dev = cfg.device
+        if dev == "cuda":
+            if not torch.cuda.is_available():
+                raise ValueError("device='cuda' but CUDA is not available")
+            self.device = torch.device("cuda", self.dist.local_rank)
+            torch.cuda.set_device(self.device)
+        else:
+            self.device = torch.device("cpu")
+        if cfg.num_threads is not None:
+            torch.set_num_threads(cfg.num_threads)
+        policy.to(self.device)
+
+        self.sampler = DistributedSampler(
+            train_dataset, num_replicas=self.dist.world_size, rank=self.dist.rank,
+            shuffle=True, seed=cfg.seed, drop_last=False,
+        )
+        self.steps_per_epoch = math.ceil(len(self.sampler) / self.rank_batch)
+        self.total_steps = cfg.epochs * self.steps_per_epoch
+        if cfg.max_steps is not None:
+            self.total_steps = min(self.total_steps, cfg.max_steps)
+
+        backbone = {id(p) for p in policy.backbone_parameters()}
+        rest = [p for p in policy.parameters() if id(p) not in backbone and p.requires_grad]
+        groups = [{"params": rest, "lr": cfg.lr}]
+        bb = [p for p in policy.backbone_parameters() if p.requires_grad]
+        if bb:
+            groups.append({"params": bb, "lr": cfg.backbone_lr if cfg.backbone_lr is not None else cfg.lr})
+        self.optimizer = torch.optim.AdamW(groups, lr=cfg.lr, weight_decay=cfg.weight_decay)
+        self.scheduler = torch.optim.lr_scheduler.LambdaLR(
+            self.optimizer,
+            _lr_lambda(cfg.lr_schedule, cfg.warmup_steps, self.total_steps, cfg.min_lr_ratio),
+        )
+
+        self.model: torch.nn.Module = policy
+        if self.dist.world_size > 1:
+            self.model = torch.nn.parallel.DistributedDataParallel(
+                policy, device_ids=[self.device.index] if self.device.type == "cuda" else None
+            )
+
+        self.epoch = 0
+        self.step_in_epoch = 0
+        self.global_step = 0
+        self.best_metric: float | None = None
+        self.wall_s = 0.0
+        # Each process its own noise stream, independent of how much RNG building the model used.
+        seed_everything(cfg.seed + self.dist.rank)
+
+        last = self.run_dir / LAST
+        if resume and last.exists():
+            self._resume(last)
+        elif last.exists():
+            raise ValueError(f"{self.run_dir} already holds a run ({LAST}); resume it or use another run folder")
+        elif self.dist.main:
+            self.run_dir.mkdir(parents=True, exist_ok=True)
+            (self.run_dir / METRICS).unlink(missing_ok=True)
+
+    # ----------------------------------------------------------------------------------------
+    def _check_data(self, dataset: Dataset, what: str) -> None:
+        try:
+            self.policy.check_batch(default_collate([dataset[0]]))
+        except ValueError as err:
+            raise ValueError(f"the {what} data does not fit the {self.policy.name} config: {err}") from None
+
+    def _resume(self, path: Path) -> None:
+        ckpt = load_checkpoint(path)
+        if ckpt["policy_name"] != self.policy.name:
+            raise ValueError(
+                f"{path} is a checkpoint of a {ckpt['policy_name']!r} policy, not {self.policy.name!r}"
+            )
+        ours = self.policy.config_dict()
+        diff = sorted(k for k in set(ours) | set(ckpt["policy_config"])
+                      if ours.get(k) != ckpt["policy_config"].get(k))
+        if diff:
+            raise ValueError(f"{path} was trained with another {self.policy.name} config; differing options: {diff}")
+        if ckpt["norm_stats"] != self.policy.norm_stats:
+            raise ValueError(f"{path} was trained with other normalisation statistics (did the data change?)")
+        ts = ckpt["trainer_state"]
+        if ts is None:
+            raise ValueError(f"{path} has no trainer state to resume from")
+        old = ts["trainer_config"]
+        new = config_to_dict(self.cfg)
+        changed = sorted(k for k in new if k not in RESUMABLE_CHANGES and old.get(k) != new[k])
+        if changed:
+            raise ValueError(f"cannot resume {path} with different trainer options {changed}")
+        if ts["world_size"] != self.dist.world_size:
+            raise ValueError(f"{path} was written by {ts['world_size']} processes, resuming with {self.dist.world_size}")
+        self.policy.load_state_dict(ckpt["state_dict"])
+        self.optimizer.load_state_dict(ts["optimizer"])
+        self.scheduler.load_state_dict(ts["scheduler"])
+        self.epoch, self.step_in_epoch = ts["epoch"], ts["step_in_epoch"]
+        self.global_step, self.best_metric, self.wall_s = ts["global_step"], ts["best_metric"], ts["wall_s"]
+        restore_rng_state(ts["rng"][self.dist.rank])
+        if self.dist.main:
+            self._truncate_metrics(self.global_step)
+
+    def _trainer_state(self, finished: bool) -> dict[str, Any]:
+        rng = capture_rng_state()
+        if self.dist.world_size > 1:
+            all_rng: list[Any] = [None] * self.dist.world_size
+            dist.all_gather_object(all_rng, rng)
+        else:
+            all_rng = [rng]
+        return {
+            "epoch": self.epoch,
+            "step_in_epoch": self.step_in_epoch,
+            "global_step": self.global_step,
+            "best_metric": self.best_metric,
+            "wall_s": self.wall_s,
+            "world_size": self.dist.world_size,
+            "finished": finished,
+            "optimizer": self.optimizer.state_dict(),
+            "scheduler": self.scheduler.state_dict(),
+            "rng": all_rng,
+            "trainer_config": config_to_dict(self.cfg),
+        }
+
+    def _save(self, name: str, finished: bool = False) -> Path:
+        """Write ``name``: last.pt with the full trainer state (to resume from), best.pt with the
+        counters only (to evaluate; no optimizer moments, a third of the size)."""
+        if name == LAST:
+            state = self._trainer_state(finished)  # collective under DDP: every rank calls it
+        else:
+            state = {"epoch": self.epoch, "global_step": self.global_step, "best_metric": self.best_metric,
+                     "wall_s": self.wall_s}
+        path = self.run_dir / name
+        if self.dist.main:
+            save_checkpoint(path, self.policy, state)
+        if self.dist.world_size > 1:
+            dist.barrier()
+        return path
+
+    # --- metrics ----------------------------------------------------------------------------
+    def _write_row(self, **row: Any) -> None:
+        if not self.dist.main:
+            return
+        path = self.run_dir / METRICS
+        columns = METRIC_COLUMNS + tuple(f"train_{k}" for k in self.policy.log_keys)
+        new = not path.exists()
+        with path.open("a", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=columns)
+            if new:
+                w.writeheader()
+            w.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in columns})
+
+    def _truncate_metrics(self, step: int) -> None:
+        path = self.run_dir / METRICS
+        if not path.exists():
+            return
+        with path.open(newline="") as f:
+            rows = list(csv.DictReader(f))
+            fields = list(rows[0].keys()) if rows else list(METRIC_COLUMNS)
+        with path.open("w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=fields)
+            w.writeheader()
+            w.writerows(r for r in rows if int(r["step"]) <= step)
+
+    def _all_mean(self, values: list[float]) -> list[float]:
+        if self.dist.world_size == 1:
+            return values
+        t = torch.tensor(values, dtype=torch.float64)
+        dist.all_reduce(t)
+        return (t / self.dist.world_size).tolist()
+
+    # --- loop -------------------------------------------------------------------------------
+    def _train_loader(self) -> DataLoader:
+        self.sampler.set_epoch(self.epoch)
+        g = torch.Generator()
+        g.manual_seed(self.cfg.seed * 1_000_003 + self.epoch * 1_009 + self.dist.rank)
+        return DataLoader(
+            self.train_dataset,
+            batch_size=self.rank_batch,
+            sampler=_SkipSampler(self.sampler, self.step_in_epoch * self.rank_batch),
+            num_workers=self.cfg.num_workers,
+            worker_init_fn=_seed_worker,
+            generator=g,
+            pin_memory=self.device.type == "cuda",
+        )
+
+    def _wall(self, t0: float, offset: float) -> float:
+        return offset + time.monotonic() - t0
+
+    def _out_of_time(self) -> bool:
+        """True once the time budget is spent (all ranks agree: rank 0's clock decides)."""
+        budget = self.cfg.time_budget_min
+        flag = budget is not None and self.wall_s >= budget * 60.0
+        if self.dist.world_size > 1:
+            t = torch.tensor([int(flag)], dtype=torch.int64)
+            dist.broadcast(t, src=0)
+            flag = bool(t.item())
+        return flag
+
+    @torch.no_grad()
+    def validate(self) -> float | None:
+        """Mean validation loss (eval mode; the CVAE noise is seeded, so epochs are comparable,
+        and forked, so validating does not change the training noise)."""
+        ds = self.val_dataset
+        if ds is None or len(ds) == 0:
+            return None
+        sampler = DistributedSampler(ds, num_replicas=self.dist.world_size, rank=self.dist.rank, shuffle=False)
+        loader = DataLoader(ds, batch_size=self.rank_val_batch, sampler=sampler, num_workers=self.cfg.num_workers)
+        was_training = self.policy.training
+        self.policy.eval()
+        devices = [self.device.index or 0] if self.device.type == "cuda" else []
+        total = torch.zeros(2, dtype=torch.float64)
+        with torch.random.fork_rng(devices=devices):
+            torch.manual_seed(self.cfg.seed + 7919)
+            for batch in loader:
+                loss, _ = self.policy.loss(batch)
+                n = batch[QPOS].shape[0]
+                total += torch.tensor([float(loss) * n, n], dtype=torch.float64)
+        self.policy.train(was_training)
+        if self.dist.world_size > 1:
+            dist.all_reduce(total)
+        return float(total[0] / total[1])
+
+    def _train_step(self, batch: Mapping[str, torch.Tensor]) -> tuple[float, dict[str, float], float]:
+        self.optimizer.zero_grad(set_to_none=True)
+        loss, logs = self.model(batch)
+        if not torch.isfinite(loss):
+            raise FloatingPointError(f"non-finite loss {float(loss)} at step {self.global_step} ({logs})")
+        loss.backward()
+        params = [p for g in self.optimizer.param_groups for p in g["params"]]
+        max_norm = self.cfg.grad_clip_norm if self.cfg.grad_clip_norm is not None else float("inf")
+        grad_norm = torch.nn.utils.clip_grad_norm_(params, max_norm)
+        self.optimizer.step()
+        self.scheduler.step()
+        return float(loss.detach()), logs, float(grad_norm)
+
+    def fit(self) -> TrainResult:
+        cfg = self.cfg
+        prev_det = torch.are_deterministic_algorithms_enabled()
+        prev_warn = torch.is_deterministic_algorithms_warn_only_enabled()
+        if cfg.deterministic:
+            torch.use_deterministic_algorithms(True, warn_only=True)
+        try:
+            return self._fit()
+        finally:
+            torch.use_deterministic_algorithms(prev_det, warn_only=prev_warn)
+
+    def _fit(self) -> TrainResult:
+        cfg = self.cfg
+        t0, offset = time.monotonic(), self.wall_s
+        bar = tqdm(total=self.total_steps, initial=self.global_step, unit="step", dynamic_ncols=True,
+                   disable=not (cfg.progress and self.dist.main), desc=f"train {self.policy.name}")
+        stop: str | None = None
+        if self.global_step >= self.total_steps:
+            stop = "max_steps" if cfg.max_steps is not None and self.global_step >= cfg.max_steps else "epochs"
+        win = {"loss": 0.0, "grad": 0.0, "n": 0, "samples": 0, "busy": 0.0}  # busy: s in steps
+        win_logs = {k: 0.0 for k in self.policy.log_keys}
+        epoch_loss = [0.0, 0]
+        self.policy.train()
+        try:
+            while stop is None and self.epoch < cfg.epochs:
+                tick = time.monotonic()  # samples/s counts loading + steps, not validation / saving
+                for batch in self._train_loader():
+                    loss, logs, grad_norm = self._train_step(batch)
+                    win["busy"] += time.monotonic() - tick
+                    self.global_step += 1
+                    self.step_in_epoch += 1
+                    self.wall_s = self._wall(t0, offset)
+                    n = int(batch[QPOS].shape[0]) * self.dist.world_size
+                    win["loss"] += loss
+                    win["grad"] += grad_norm
+                    win["n"] += 1
+                    win["samples"] += n
+                    epoch_loss[0] += loss
+                    epoch_loss[1] += 1
+                    for k in win_logs:
+                        win_logs[k] += logs.get(k, float("nan"))
+                    bar.update(1)
+
+                    if cfg.max_steps is not None and self.global_step >= cfg.max_steps:
+                        stop = "max_steps"
+                    elif self._out_of_time():
+                        stop = "time_budget"
+                    if self.global_step % cfg.log_every_steps == 0:
+                        self._log_window(win, win_logs, bar)
+                    if stop is not None:
+                        break
+                    if cfg.checkpoint_every_steps and self.global_step % cfg.checkpoint_every_steps == 0:
+                        self._save(LAST)
+                    tick = time.monotonic()
+
+                finished_epoch = self.epoch  # 0-based index of the epoch these steps belong to
+                epoch_done = self.step_in_epoch >= self.steps_per_epoch
+                if epoch_done:
+                    self.epoch += 1
+                    self.step_in_epoch = 0
+                run_over = stop is not None or self.epoch >= cfg.epochs
+                if run_over and win["n"]:
+                    self._log_window(win, win_logs, bar, epoch=finished_epoch)
+                if run_over or (epoch_done and self.epoch % cfg.eval_every_epochs == 0):
+                    train_loss = self._all_mean([epoch_loss[0] / max(1, epoch_loss[1])])[0]
+                    self._end_of_epoch(finished_epoch, train_loss, t0, offset)
+                    epoch_loss = [0.0, 0]
+                elif epoch_done:
+                    self.wall_s = self._wall(t0, offset)
+                    self._save(LAST)
+            if stop is None:
+                stop = "epochs"
+        finally:
+            bar.close()
+        self.wall_s = self._wall(t0, offset)
+        last = self._save(LAST, finished=True)
+        best = self.run_dir / BEST
+        return TrainResult(
+            run_dir=self.run_dir, last_checkpoint=last, best_checkpoint=best if best.exists() else None,
+            global_step=self.global_step, epoch=self.epoch, best_metric=self.best_metric,
+            stop_reason=stop, wall_s=self.wall_s,
+        )
+
+    def _log_window(self, win: dict, win_logs: dict, bar, epoch: int | None = None) -> None:
+        n = max(1, win["n"])
+        elapsed = max(1e-9, win["busy"])
+        means = self._all_mean([win["loss"] / n, win["grad"] / n] + [v / n for v in win_logs.values()])
+        sps = win["samples"] / elapsed
+        row = {"epoch": self.epoch if epoch is None else epoch, "step": self.global_step, "train_loss": means[0], "grad_norm": means[1],
+               "lr": self.optimizer.param_groups[0]["lr"], "samples_per_s": sps, "wall_s": self.wall_s}
+        row.update({f"train_{k}": v for k, v in zip(win_logs, means[2:])})
+        self._write_row(**row)
+        bar.set_postfix(loss=f"{means[0]:.4f}", samples_per_s=f"{sps:.1f}")
+        win.update(loss=0.0, grad=0.0, n=0, samples=0, busy=0.0)
+        for k in win_logs:
+            win_logs[k] = 0.0
+
+    def _end_of_epoch(self, epoch: int, train_loss: float, t0: float, offset: float) -> None:
+        val = self.validate()
+        self.wall_s = self._wall(t0, offset)
+        # Best = lowest validation loss; without a validation set, lowest epoch training loss.
+        metric = val if val is not None else train_loss
+        improved = self.best_metric is None or metric < self.best_metric
+        if improved:
+            self.best_metric = metric
+        self._write_row(epoch=epoch, step=self.global_step, train_loss=train_loss, val_loss=val,
+                        lr=self.optimizer.param_groups[0]["lr"], wall_s=self.wall_s)
+        if improved:
+            self._save(BEST)
+        self._save(LAST)
