@@ -11,7 +11,7 @@ from typing import Iterator
 import numpy as np
 
 from ..sim.kitchen import DRAWER_HALF, FINGERTIP_DEPTH, GRASPS, OVEN_HALF, WIPE_HALF
-from ..sim.tasks import (OVEN_FRONT, inside_oven_xy, OVEN_TOP_Z, OVEN_TRAY_Z, Task, container_rim, drawer_exposed_spot,
+from ..sim.tasks import (BOWL_IN_OVEN_X, OVEN_FRONT, TOAST_IN_OVEN_X, inside_oven_xy, OVEN_TOP_Z, OVEN_TRAY_Z, Task, container_rim, drawer_exposed_spot,
                          oven_frame, oven_point, table_spot)
 from ..sim.world import quat_yaw
 from .base import ExpertContext, Grip, Hold, Move, Path
@@ -50,8 +50,10 @@ def transit(ctx: ExpertContext, target: np.ndarray, yaw: float, grip: float, pit
     if np.linalg.norm((target - now)[:2]) > 0.05:
         if now[2] < safe - 0.02:
             yield Move(np.array([now[0], now[1], safe]), yaw, grip, speed, pitch)      # rise clear
-        travel = max(safe, float(now[2]))
+        # joint-space tracking bows the path: travel a little above the target, then settle
+        travel = max(safe, float(now[2]), float(target[2]) + 0.04)
         yield Move(np.array([target[0], target[1], travel]), yaw, grip, speed, pitch)  # travel over it
+        yield Hold(1)
     yield Move(target, yaw, grip, speed, pitch)                                         # descend
 
 
@@ -82,23 +84,33 @@ def slide_drawer(ctx: ExpertContext, direction: int, close: bool) -> Iterator:
 
 
 def flap_door(ctx: ExpertContext, open_: bool) -> Iterator:
-    """Hold the door's tab and swing it about the hinge; the tab pivots between the pads."""
+    """Hold the door's handle and swing the door about its hinge.
+
+    The handle's knob pivots on a post, so the hand keeps its orientation: the grasp point moves
+    on the circle of the knob's pivot, shifted by the fixed pivot-to-grasp offset.
+    """
     w = ctx.world
-    hinge = w.data.xpos[w.ids.body("oven_door")].copy()
-    tab = w.site_pos("oven_door_tab")
-    rel = tab - hinge
-    radius = float(np.hypot(rel[0], rel[2]))
-    a0 = w.joint("oven_door_hinge")
+    yaw = 0.0  # fingers close along y, across the knob
     a1 = 1.38 if open_ else -0.03
-    yaw = 0.0  # fingers close along y, across the tab
 
-    def on_arc(a):
-        return hinge + np.array([-radius * np.sin(a), 0.0, radius * np.cos(a)]) + np.array([0, rel[1], 0])
+    def geometry():
+        hinge = w.data.xpos[w.ids.body("oven_door")].copy()
+        pivot = w.data.xpos[w.ids.body("oven_door_tab")].copy()
+        rel = pivot - hinge
+        radius = float(np.hypot(rel[0], rel[2]))
+        a0 = w.joint("oven_door_hinge")
+        offset = w.site_pos("oven_door_tab") - pivot
 
-    start = on_arc(a0)
-    yield from transit(ctx, start + UP * ctx.style.approach + _jit(ctx), yaw, OPEN, speed=0.25)  # above the tab
-    yield Move(start, yaw, OPEN, 0.1)                                          # fingers around it
-    yield Grip(CLOSED, 2)                                                      # hold the tab
+        def on_arc(a):
+            return hinge + np.array([-radius * np.sin(a), rel[1], radius * np.cos(a)]) + offset
+        return a0, radius, on_arc
+
+    a0, radius, on_arc = geometry()
+    yield from transit(ctx, on_arc(a0) + UP * ctx.style.approach + _jit(ctx), yaw, OPEN, speed=0.25)  # above it
+    a0, radius, on_arc = geometry()                                            # look again
+    yield Move(on_arc(a0), yaw, OPEN, 0.1)                                     # fingers around the knob
+    yield Grip(CLOSED, 2)                                                      # hold it
+    a0, radius, on_arc = geometry()
     steps = int(np.ceil(abs(a1 - a0) * radius / (0.11 * 0.2)))
     yield Path(lambda s: on_arc(a0 + (a1 - a0) * (0.5 - 0.5 * np.cos(np.pi * s))), steps, yaw, CLOSED)  # swing
     yield Grip(OPEN, 2)                                                        # let go
@@ -140,10 +152,12 @@ def grasp_pose(ctx: ExpertContext, obj: str) -> tuple[np.ndarray, float, float]:
 def pick(ctx: ExpertContext, obj: str, lift: float = 0.10, opening: float = OPEN) -> Iterator:
     pos, yaw, pitch = grasp_pose(ctx, obj)
     axis = _axis(yaw, pitch)
+    approach = ctx.style.approach
     if inside_oven_xy(ctx.world, ctx.world.obj_pos(obj)):
-        # inside the oven the hand comes in level, under the oven's top
+        # inside the oven the hand comes in level, under the oven's top, from well outside it
         axis = np.array([axis[0], axis[1], 0.0]) / max(1e-6, np.hypot(axis[0], axis[1]))
-    pre = pos - axis * ctx.style.approach + _jit(ctx)
+        approach = 0.12 + 0.3 * approach
+    pre = pos - axis * approach + _jit(ctx)
     yield from transit(ctx, pre + UP * 0.03, yaw, opening, pitch, 0.25)  # above the object, open
     yield Move(pre, yaw, opening, 0.2, pitch)                 # pre-grasp, on the approach axis
     yield Move(pos, yaw, opening, 0.1, pitch)                 # fingers around the grasp point
@@ -216,7 +230,7 @@ def slide_in(ctx: ExpertContext, obj: str = "bowl") -> Iterator:
     w = ctx.world
     pitch = GRASPS[obj][1]
     obj_yaw = np.pi if obj == "bowl" else 0.0     # the bowl's lug / the toast's end to the front
-    depth = 0.0 if obj == "bowl" else -0.07
+    depth = BOWL_IN_OVEN_X if obj == "bowl" else TOAST_IN_OVEN_X
     inside = oven_point(w, depth, 0.0, OVEN_TRAY_Z + 0.004) + _jit(ctx) * np.array([0.5, 1, 0])
     front = oven_point(w, OVEN_FRONT - 0.12, inside[1] - w.fixture_pos("oven")[1], OVEN_TRAY_Z + 0.02)
     ee_front, yaw = carry_pose(ctx, obj, front + UP * 0.03, obj_yaw)

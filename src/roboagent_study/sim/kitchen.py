@@ -36,7 +36,7 @@ PARK_ORIGIN = np.array([-2.5, 0.0, 0.0])
 # Fixture dimensions (half sizes where noted) shared by tasks and experts.
 DRAWER_TRAVEL = 0.17          # drawer joint range is [-travel, +travel], 0 = closed
 DRAWER_HALF = (0.10, 0.13, 0.035)   # tray outer half size (x, y, wall height / 2)
-OVEN_HALF = (0.13, 0.18, 0.17)       # oven outer half size
+OVEN_HALF = (0.13, 0.18, 0.13)       # oven outer half size
 OVEN_DOOR_OPEN = 1.45                # hinge range [0, 1.45] rad, 0 = closed
 TOASTER_TRAVEL = 0.045               # plunger travel (m)
 WIPE_HALF = (0.05, 0.13)             # counter area to wipe, half size (x, y)
@@ -47,7 +47,7 @@ FINGERTIP_DEPTH = 0.051
 #: The fingers close along the object's local y; the bowl is held by its lug with the hand
 #: leaning back along the lug, so the bowl can go deep into the oven while the arm stays out.
 GRASPS = {
-    "bowl": ("bowl_grasp", 0.4, np.pi),   # fingers point at the bowl, the hand leans away
+    "bowl": ("bowl_grasp", 0.6, np.pi),   # fingers point at the bowl, the hand leans away
     "butter": ("butter_grasp", 0.0, 0.0),
     "towel": ("towel_grasp", 0.0, 0.0),
     "jar_lid": ("jar_lid_grasp", 0.0, 0.0),
@@ -56,7 +56,7 @@ GRASPS = {
     "cup": ("cup_grasp", 0.0, 0.0),
     "banana": ("banana_grasp", 0.0, 0.0),
     "watermelon": ("watermelon_grasp", 0.0, 0.0),
-    "toast": ("toast_grasp", 0.4, 0.0),
+    "toast": ("toast_grasp", 0.6, 0.0),
 }
 
 #: Free objects: name -> colour. Their shapes are built in ``_add_objects``.
@@ -258,22 +258,34 @@ def _add_oven(spec: mujoco.MjSpec) -> None:
     j.axis = [0, -1, 0]   # positive angle swings the top towards the robot
     j.range = [0, OVEN_DOOR_OPEN]
     j.damping = [0.3, 0.0, 0.0]
-    j.frictionloss = 0.8  # holds the door against gravity wherever it is left
+    j.frictionloss = 1.6  # holds the door against gravity wherever it is left
     j.armature = 0.02
     door_h = 2 * hz - 2 * t
     _geom(door, "oven_door", BOX, (0.008, hy, door_h / 2), pos=(-0.008, 0, door_h / 2),
           rgba=(0.12, 0.12, 0.14, 1), mass=0.3)
     _visual(door, "oven_window", BOX, (0.001, hy * 0.7, door_h * 0.3), pos=(-0.0165, 0, door_h * 0.5),
             rgba=(0.35, 0.22, 0.10, 1))
-    # The tab the gripper holds: a thin plate above the door's top edge. Priority + no torsional
-    # friction so the door can pivot between the finger pads while the hand keeps its orientation.
-    tab = _geom(door, "oven_door_tab", BOX, (0.008, 0.02, 0.028), pos=(-0.008, 0, door_h + 0.026),
-                rgba=(0.75, 0.75, 0.78, 1), mass=0.02, friction=(1.2, 0.0, 0.0))
-    tab.priority = 2
-    tab.condim = 3
-    s = door.add_site()
+    # The handle: a thin post above the door's top edge carrying a knob on a pivot (axis y). The
+    # hand holds the knob and keeps its orientation while the door swings; the post is narrower
+    # than the gap between the fingers, so the fingertips pass on both sides of it.
+    _geom(door, "oven_door_post", BOX, (0.006, 0.006, 0.03), pos=(-0.008, 0, door_h + 0.03),
+          rgba=(0.75, 0.75, 0.78, 1), mass=0.01)
+    knob = door.add_body()
+    knob.name = "oven_door_tab"
+    knob.pos = [-0.008, 0, door_h + 0.06]
+    tj = knob.add_joint()
+    tj.name = "oven_door_tab_hinge"
+    tj.type = mujoco.mjtJoint.mjJNT_HINGE
+    tj.axis = [0, -1, 0]
+    tj.range = [-1.7, 1.7]
+    tj.stiffness = [0.02, 0.0, 0.0]
+    tj.damping = [0.01, 0.0, 0.0]
+    tj.armature = 0.001
+    _geom(knob, "oven_door_tab", BOX, (0.01, 0.02, 0.015), pos=(0, 0, 0.012), rgba=(0.75, 0.75, 0.78, 1),
+          mass=0.01, friction=(1.5, 0.02, 0.0001))
+    s = knob.add_site()
     s.name = "oven_door_tab"
-    s.pos = [-0.008, 0, door_h + 0.03]
+    s.pos = [0, 0, 0.014]
 
 
 def _add_toaster(spec: mujoco.MjSpec) -> None:
@@ -346,10 +358,10 @@ def _add_objects(spec: mujoco.MjSpec) -> None:
     # the oven while the hand stays outside it.
     _geom(b, "bowl_body", CYL, (0.04, 0.0225), pos=(0, 0, 0.0225), rgba=(0.85, 0.85, 0.9, 1), mass=0.12)
     _visual(b, "bowl_inside", CYL, (0.033, 0.001), pos=(0, 0, 0.0455), rgba=(0.55, 0.3, 0.15, 1))
-    _geom(b, "bowl_lug", BOX, (0.03, 0.012, 0.007), pos=(0.062, 0, 0.036), rgba=(0.85, 0.85, 0.9, 1),
+    _geom(b, "bowl_lug", BOX, (0.022, 0.012, 0.007), pos=(0.058, 0, 0.036), rgba=(0.85, 0.85, 0.9, 1),
           mass=0.01, friction=grip)
     _site(b, "bowl_center", (0, 0, 0))
-    _site(b, "bowl_grasp", (0.075, 0, 0.05))
+    _site(b, "bowl_grasp", (0.068, 0, 0.05))
     b = _free(spec, "plate", next(i))
     _geom(b, "plate_body", CYL, (0.07, 0.006), pos=(0, 0, 0.006), rgba=(0.95, 0.95, 0.95, 1), mass=0.1)
     _site(b, "plate_center", (0, 0, 0))
@@ -359,10 +371,12 @@ def _add_objects(spec: mujoco.MjSpec) -> None:
     _site(b, "butter_center", (0, 0, 0))
     _site(b, "butter_grasp", (0, 0, 0.016))
     b = _free(spec, "towel", next(i))
-    _geom(b, "towel_body", BOX, (0.045, 0.019, 0.01), pos=(0, 0, 0.01), rgba=(0.2, 0.45, 0.8, 1),
-          mass=0.04, friction=grip)
+    # A folded towel, tall enough to stick out below the fingertips when wiping.
+    _geom(b, "towel_body", BOX, (0.045, 0.019, 0.03), pos=(0, 0, 0.03), rgba=(0.2, 0.45, 0.8, 1),
+          mass=0.05, friction=grip)
+    _visual(b, "towel_fold", BOX, (0.0455, 0.0195, 0.002), pos=(0, 0, 0.04), rgba=(0.9, 0.9, 0.95, 1))
     _site(b, "towel_center", (0, 0, 0))
-    _site(b, "towel_grasp", (0, 0, 0.014))
+    _site(b, "towel_grasp", (0, 0, 0.057))
     b = _free(spec, "jar", next(i))
     _container(b, "jar", (0.06, 0.06, 0.035), 0.008, (0.55, 0.75, 0.70, 1), mass=0.4)
     b = _free(spec, "jar_lid", next(i))
@@ -399,7 +413,7 @@ def _add_objects(spec: mujoco.MjSpec) -> None:
     _geom(b, "toast_body", BOX, (0.04, 0.017, 0.012), pos=(0, 0, 0.012), rgba=(0.80, 0.55, 0.25, 1),
           mass=0.04, friction=grip)
     _site(b, "toast_center", (0, 0, 0))
-    _site(b, "toast_grasp", (0, 0, 0.016))
+    _site(b, "toast_grasp", (-0.028, 0, 0.016))  # held by its rear end
     shapes = {
         "d_train_0": (CYL, (0.03, 0.045), (0.6, 0.6, 0.65, 1)),      # a tin
         "d_train_1": (BOX, (0.03, 0.04, 0.03), (0.4, 0.3, 0.6, 1)),  # a box
@@ -471,7 +485,8 @@ def build_spec() -> mujoco.MjSpec:
     _add_cameras_and_lights(spec)
     # Parts of one fixture never collide with each other: their joints keep them in place,
     # and the contacts would only cost time.
-    for a, b in (("oven", "oven_door"), ("toaster", "toaster_lever"), ("cabinet", "drawer")):
+    for a, b in (("oven", "oven_door"), ("oven_door", "oven_door_tab"), ("oven", "oven_door_tab"),
+                 ("toaster", "toaster_lever"), ("cabinet", "drawer")):
         ex = spec.add_exclude()
         ex.bodyname1, ex.bodyname2 = a, b
     return spec

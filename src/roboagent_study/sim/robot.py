@@ -52,6 +52,18 @@ def panda_spec() -> mujoco.MjSpec:
     for body in spec.bodies:
         if body.name.startswith(ROBOT_BODY_PREFIX):
             body.gravcomp = 1.0
+    # The MJCF's joint damping (100 N m s on the shoulder) caps joint speed near 0.9 rad/s
+    # against the 87 N m actuator limit, so the arm lags centimetres behind 5 Hz targets;
+    # 40% of it tracks the targets within millimetres and still settles without overshoot.
+    for joint in spec.joints:
+        if joint.name in ARM_JOINTS:
+            joint.damping = [0.4 * joint.damping[0], 0.0, 0.0]
+    # Squeeze like the real gripper (tens of newtons): kp 500 gives ~5 N on a 4 cm object and
+    # lets handles slip out of the fingers.
+    for act in spec.actuators:
+        if act.name in FINGER_ACTUATORS:
+            act.gainprm[0] = 2000.0
+            act.biasprm[1] = -2000.0
     return spec
 
 

@@ -109,6 +109,8 @@ def oven_point(world: KitchenWorld, x, y=0.0, z=0.0) -> np.ndarray:
 OVEN_FRONT = -OVEN_HALF[0]      # oven-frame x of the opening
 OVEN_TRAY_Z = 0.044             # oven-frame z of the tray's top
 OVEN_TOP_Z = 2 * OVEN_HALF[2]   # oven-frame z of its top surface
+BOWL_IN_OVEN_X = -0.035         # oven-frame x of a bowl set inside (its lug stays inside the door)
+TOAST_IN_OVEN_X = -0.085
 
 
 def drawer_exposed_spot(world: KitchenWorld, q: float, rng, jitter) -> np.ndarray:
@@ -316,13 +318,13 @@ def _record_start(world, state):
     return state
 
 
-def _bowl_on_table(world, rng, jitter, center=(0.47, -0.06)):
+def _bowl_on_table(world, rng, jitter, center=(0.52, 0.0)):
     # lug roughly towards the robot, as a person sets a bowl down
     world.place("bowl", table_spot(world, rng, jitter, center, (0.03, 0.04)), np.pi + _u(rng, jitter, 0.5))
 
 
 def _bowl_in_oven(world, rng, jitter):
-    world.place("bowl", oven_point(world, 0.0 + _u(rng, jitter, 0.01), _u(rng, jitter, 0.03), OVEN_TRAY_Z),
+    world.place("bowl", oven_point(world, BOWL_IN_OVEN_X + _u(rng, jitter, 0.005), _u(rng, jitter, 0.03), OVEN_TRAY_Z),
                 np.pi + _u(rng, jitter, 0.15))
 
 
