@@ -8,3 +8,14 @@ if _os.environ["MUJOCO_GL"] == "egl":
     _os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
 __version__ = "0.1.0"
+
+
+def _register() -> None:
+    import gymnasium
+
+    if "roboagent_study/RoboPenKitchen-v0" not in gymnasium.registry:
+        gymnasium.register("roboagent_study/RoboPenKitchen-v0",
+                           entry_point="roboagent_study.sim.env:RoboPenKitchenEnv")
+
+
+_register()

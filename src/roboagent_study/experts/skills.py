@@ -11,7 +11,7 @@ from typing import Iterator
 import numpy as np
 
 from ..sim.kitchen import DRAWER_HALF, FINGERTIP_DEPTH, GRASPS, OVEN_HALF, WIPE_HALF
-from ..sim.tasks import (BOWL_IN_OVEN_X, OVEN_FRONT, TOAST_IN_OVEN_X, inside_oven_xy, OVEN_TOP_Z, OVEN_TRAY_Z, Task, container_rim, drawer_exposed_spot,
+from ..sim.tasks import (BOWL_IN_OVEN_X, OVEN_FRONT, free_table_spot, TOAST_IN_OVEN_X, inside_oven_xy, OVEN_TOP_Z, OVEN_TRAY_Z, Task, container_rim, drawer_exposed_spot,
                          oven_frame, oven_point, table_spot)
 from ..sim.world import quat_yaw
 from .base import ExpertContext, Grip, Hold, Move, Path
@@ -199,8 +199,8 @@ def place(ctx: ExpertContext, obj: str, target_base: np.ndarray, drop: float = 0
 
 def place_on_table(ctx, obj) -> Iterator:
     w = ctx.world
-    # a free spot in the middle of the table, away from where the object came from
-    target = table_spot(w, ctx.rng, 1.0, (0.40, 0.0 + 0.05 * ctx.style.side), (0.03, 0.04))
+    # a free spot on the table, clear of everything else standing there
+    target = free_table_spot(w, ctx.rng, obj)
     yield from place(ctx, obj, target)
 
 

@@ -344,10 +344,11 @@ def _lid(body, name, half, plug, rgba):
     _geom(body, f"{name}_plate", BOX, (hx, hy, hz), pos=(0, 0, hz), rgba=rgba, mass=0.04)
     # A plug under the plate centres the lid on its container's opening.
     _geom(body, f"{name}_plug", CYL, (plug, 0.005), pos=(0, 0, -0.005), rgba=rgba, mass=0.01)
-    _geom(body, f"{name}_knob", CYL, (0.012, 0.012), pos=(0, 0, 2 * hz + 0.012), rgba=(0.15, 0.15, 0.15, 1),
+    # A tall knob: the fingertips reach 5 cm below the grasp point and must stay above the plate.
+    _geom(body, f"{name}_knob", CYL, (0.012, 0.03), pos=(0, 0, 2 * hz + 0.03), rgba=(0.15, 0.15, 0.15, 1),
           mass=0.01, friction=(1.5, 0.02, 0.0001))
     _site(body, f"{name}_center", (0, 0, 0))
-    _site(body, f"{name}_grasp", (0, 0, 2 * hz + 0.014))
+    _site(body, f"{name}_grasp", (0, 0, 2 * hz + FINGERTIP_DEPTH + 0.006))
 
 
 def _add_objects(spec: mujoco.MjSpec) -> None:
@@ -386,11 +387,12 @@ def _add_objects(spec: mujoco.MjSpec) -> None:
     b = _free(spec, "mug_lid", next(i))
     _lid(b, "mug_lid", (0.049, 0.049, 0.005), 0.034, (0.65, 0.35, 0.15, 1))
     b = _free(spec, "teabag", next(i))
-    _geom(b, "teabag_body", BOX, (0.016, 0.011, 0.008), pos=(0, 0, 0.008), rgba=(0.9, 0.85, 0.7, 1),
+    # A teabag standing in the jar (a pouch tall enough for the finger pads to hold).
+    _geom(b, "teabag_body", BOX, (0.016, 0.008, 0.02), pos=(0, 0, 0.02), rgba=(0.9, 0.85, 0.7, 1),
           mass=0.01, friction=grip)
-    _visual(b, "teabag_tag", BOX, (0.006, 0.006, 0.001), pos=(0.016, 0, 0.017), rgba=(0.8, 0.1, 0.1, 1))
+    _visual(b, "teabag_tag", BOX, (0.006, 0.006, 0.001), pos=(0.016, 0, 0.041), rgba=(0.8, 0.1, 0.1, 1))
     _site(b, "teabag_center", (0, 0, 0))
-    _site(b, "teabag_grasp", (0, 0, 0.01))
+    _site(b, "teabag_grasp", (0, 0, 0.03))
     b = _free(spec, "cup", next(i))
     _geom(b, "cup_body", CYL, (0.024, 0.04), pos=(0, 0, 0.04), rgba=(0.3, 0.7, 0.35, 1), mass=0.06,
           friction=grip)

@@ -97,6 +97,55 @@ def table_spot(world: KitchenWorld, rng, jitter, center=(0.42, 0.0), half=(0.04,
     return np.array([center[0] + _u(rng, jitter, half[0]), center[1] + _u(rng, jitter, half[1]), 0.0])
 
 
+#: Rough footprint radius of each object on the table (m), to keep placements apart.
+FOOTPRINT = {"bowl": 0.06, "plate": 0.07, "butter": 0.035, "towel": 0.05, "jar": 0.08, "jar_lid": 0.075,
+             "mug": 0.06, "mug_lid": 0.06, "teabag": 0.02, "cup": 0.025, "banana": 0.06, "watermelon": 0.04,
+             "toast": 0.045}
+
+
+def _in_fixture(world: KitchenWorld, x: float, y: float, r: float) -> bool:
+    """Whether a disc of radius ``r`` at (x, y) overlaps a fixture (or the oven's open door)."""
+    def box(cx, cy, hx, hy):
+        return abs(x - cx) < hx + r and abs(y - cy) < hy + r
+    cab = world.fixture_pos("cabinet")
+    q = world.joint("drawer_slide")
+    oven = world.fixture_pos("oven")
+    toaster = world.fixture_pos("toaster")
+    if box(cab[0] + 0.02, cab[1] + q / 2, DRAWER_HALF[0] + 0.03, DRAWER_HALF[1] + abs(q) / 2 + 0.01):
+        return True
+    if box(oven[0], oven[1], OVEN_HALF[0], OVEN_HALF[1]):
+        return True
+    door = world.joint("oven_door_hinge")
+    if door > 0.2:
+        reach = 2 * OVEN_HALF[2] * np.sin(door) + 0.09
+        if box(oven[0] + OVEN_FRONT - reach / 2, oven[1], reach / 2, OVEN_HALF[1]):
+            return True
+    return box(toaster[0] - 0.01, toaster[1], 0.08, 0.1)
+
+
+def free_table_spot(world: KitchenWorld, rng, obj: str, region=((0.30, 0.52), (-0.3, 0.3))) -> np.ndarray:
+    """A random table spot where ``obj`` fits clear of every other placed object and fixture."""
+    r = FOOTPRINT.get(obj, 0.05)
+    xs = np.linspace(*region[0], 12)
+    ys = np.linspace(*region[1], 31)
+    cands = np.array([(x, y) for x in xs for y in ys])
+    ok = np.ones(len(cands), bool)
+    for other in world.placed:
+        if other == obj or other.startswith("d_"):
+            continue
+        p = world.obj_pos(other)
+        if p[2] > 0.2:   # not on the table
+            continue
+        ok &= np.linalg.norm(cands - p[:2], axis=1) > r + FOOTPRINT.get(other, 0.05) + 0.01
+    for c in np.flatnonzero(ok):
+        ok[c] = not _in_fixture(world, *cands[c], r)
+    good = np.flatnonzero(ok)
+    if len(good) == 0:
+        raise RuntimeError(f"no free table spot for {obj}")
+    x, y = cands[int(rng.choice(good))]
+    return np.array([x, y, 0.0])
+
+
 def oven_frame(world: KitchenWorld, p) -> np.ndarray:
     """World point -> oven frame (the oven is never rotated, only moved)."""
     return np.asarray(p, float) - world.fixture_pos("oven")
@@ -328,11 +377,11 @@ def _bowl_in_oven(world, rng, jitter):
                 np.pi + _u(rng, jitter, 0.15))
 
 
-def _context(world, rng, jitter, *objs):
+def _context(world, rng, jitter, *objs, bowl_at=(0.36, 0.02)):
     """Context objects the instruction mentions ("with a bowl on the table")."""
     for obj in objs:
         if obj == "bowl":
-            _bowl_on_table(world, rng, jitter, center=(0.36, 0.02))
+            _bowl_on_table(world, rng, jitter, center=bowl_at)
         elif obj == "plate":
             world.place("plate", table_spot(world, rng, jitter, (0.36, -0.02), (0.02, 0.04)))
 
@@ -409,8 +458,8 @@ def bowl_setup(where: str, held: bool, oven_open=True, drawer_open=False):
 
 
 def _jar_and_mug(world, rng, jitter, jar_lid_on=True, mug_lid_on=False, teabag="jar", lid_on_table=None):
-    jar = table_spot(world, rng, jitter, (0.45, 0.10), (0.02, 0.03))
-    mug = table_spot(world, rng, jitter, (0.42, -0.12), (0.02, 0.03))
+    jar = table_spot(world, rng, jitter, (0.38, 0.12), (0.015, 0.015))
+    mug = table_spot(world, rng, jitter, (0.45, -0.15), (0.015, 0.015))
     world.place("jar", jar, _u(rng, jitter, 0.3))
     world.place("mug", mug, _u(rng, jitter, 0.3))
     world.forward()
@@ -419,7 +468,7 @@ def _jar_and_mug(world, rng, jitter, jar_lid_on=True, mug_lid_on=False, teabag="
     if mug_lid_on:
         world.place("mug_lid", container_rim(world, "mug") + np.array([0, 0, 0.001]), world.obj_yaw("mug"))
     if lid_on_table:
-        world.place(lid_on_table, table_spot(world, rng, jitter, (0.34, 0.0), (0.02, 0.03)), _u(rng, jitter, 0.5))
+        world.place(lid_on_table, table_spot(world, rng, jitter, (0.30, -0.03), (0.01, 0.015)), _u(rng, jitter, 0.5))
     if teabag == "jar":
         world.place("teabag", jar + np.array([_u(rng, jitter, 0.015), _u(rng, jitter, 0.015), 0.009]),
                     _u(rng, jitter, 1.0))
@@ -430,7 +479,7 @@ def _jar_and_mug(world, rng, jitter, jar_lid_on=True, mug_lid_on=False, teabag="
 def tea_setup(jar_lid_on=True, mug_lid_on=False, teabag="jar", lid_on_table=None, held=None, context=()):
     def setup(world, rng, jitter):
         _jar_and_mug(world, rng, jitter, jar_lid_on, mug_lid_on, teabag, lid_on_table)
-        _context(world, rng, jitter, *context)
+        _context(world, rng, jitter, *context, bowl_at=(0.55, -0.02))
         state = _record_start(world, {})
         if held:
             grasp_start(world, held, rng, jitter, lift=0.10)
