@@ -16,6 +16,8 @@ COMMAND_MODULES = (
     "roboagent_study.data.commands",
     "roboagent_study.training.commands",
     "roboagent_study.evaluation.commands",
+    "roboagent_study.augment.commands",
+    "roboagent_study.notebooks",
 )
 
 

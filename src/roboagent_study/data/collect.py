@@ -51,7 +51,7 @@ class CollectConfig:
     tasks: list = field(default_factory=lambda: ["train"])
     demos_per_task: int = 20
     scenes: list = field(default_factory=lambda: list(range(1, 11)))
-    image_size: tuple = (96, 168)
+    image_size: tuple = (72, 128)
     depth: bool = True
     seed: int = 0
     workers: int = 0

@@ -19,8 +19,10 @@ from .render import MultiCamRenderer
 from .tasks import Task, get_task
 from .world import SUBSTEPS, KitchenWorld
 
-#: Default image size (height, width): RoboSet's 240x424 aspect, small enough for CPU training.
-DEFAULT_IMAGE_HW = (96, 168)
+#: Default image size (height, width): RoboSet's 240x424 aspect (1.78), small enough for CPU
+#: training. Sides divisible by 8: 96x168 is 4x slower to train than 96x160 on the CPU (odd
+#: feature-map sizes fall off the fast convolution path).
+DEFAULT_IMAGE_HW = (72, 128)
 
 
 class RoboPenKitchenEnv(gym.Env):

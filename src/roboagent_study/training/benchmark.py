@@ -48,7 +48,7 @@ def benchmark(
     torch.manual_seed(0)
     policy = make_policy("mt_act", params, IDENTITY_STATS).to(device)
     cfg = policy.config
-    hw = cfg.image_hw or (96, 168)
+    hw = cfg.image_hw or (72, 128)
     batch = {k: v.to(device) for k, v in _batch(cfg, batch_size, hw).items()}
     opt = torch.optim.AdamW(policy.parameters(), lr=1e-5)
     policy.train()

@@ -165,7 +165,7 @@ class MTACTConfig:
 
     @classmethod
     def cpu_scale(cls, **overrides) -> MTACTConfig:
-        """A version that trains in tens of minutes on a few CPU cores (96 x 168 images).
+        """A version that trains in tens of minutes on a few CPU cores (72 x 128 images).
 
         Deviation from the paper, for compute only: a quarter-width ResNet-18 (16..128
         channels), width 256, feed-forward 1024, 2 encoder / 3 decoder layers and a 2-layer CVAE
@@ -175,7 +175,7 @@ class MTACTConfig:
         backward + AdamW on 2 CPU threads at batch 8, about 13 ms per ``act()``.
         """
         params = dict(
-            image_hw=(96, 168),
+            image_hw=(72, 128),
             backbone_widths=(16, 32, 64, 128),
             dim_model=256,
             dim_feedforward=1024,

@@ -1,0 +1,75 @@
+# %% [markdown]
+# # 01 · The simulated RoboSet
+# Generated from the demonstrations under `collect.out` (see `params.yaml`): the dataset
+# landscape table, the skill distribution, sample demonstrations and the activity table.
+
+# %% tags=["parameters"]
+scale = None          # smoke | default | paper (None: params.yaml's `scale`)
+params_file = "params.yaml"
+
+# %%
+from pathlib import Path
+
+import pandas as pd
+import yaml
+
+from roboagent_study.analysis.dataset_figs import (fig_sample_demonstration, fig_skill_distribution,
+                                                   save_figure, save_table)
+from roboagent_study.data.report import dataset_summary, landscape_rows, skill_distribution
+from roboagent_study.data.roboset import find_files, iter_named_trials, read_file_attrs
+from roboagent_study.params import load_params
+from roboagent_study.sim.tasks import ACTIVITIES, ACTIVITY_TITLES, SKILLS, TASKS
+
+params = load_params(params_file, scale)
+data_dir = Path(params["collect"]["out"])
+out = Path(params["dataset_report"]["out"])
+paper = yaml.safe_load(Path(params.get("reference_dir", "../shared/reference"), "paper_numbers.yaml").read_text()) \
+    if Path(params.get("reference_dir", "../shared/reference"), "paper_numbers.yaml").exists() else {"dataset": {"landscape_table": []}}
+
+# %%
+summary = dataset_summary(data_dir)
+{k: v for k, v in summary.items() if not isinstance(v, dict)}
+
+# %% [markdown]
+# ## Dataset landscape (paper's table, with our row computed from the files)
+
+# %%
+landscape = pd.DataFrame(landscape_rows(summary, paper["dataset"]["landscape_table"]))
+save_table(landscape, out / "landscape")
+landscape
+
+# %% [markdown]
+# ## Skill distribution
+
+# %%
+skills = pd.DataFrame(skill_distribution(summary, SKILLS))
+save_table(skills, out / "skill_distribution")
+save_figure(fig_skill_distribution(skills), out / "skill_distribution")
+pick_place = skills.loc[skills.skill.isin(["Pick", "Place"]), "percent"].sum()
+print(f"Pick + Place: {pick_place:.1f}% of trajectories (paper: about 40%)")
+
+# %% [markdown]
+# ## Sample demonstrations (four views across, five time steps down)
+
+# %%
+files = find_files(data_dir)
+for task in params["dataset_report"]["sample_tasks"]:
+    match = [f for f in files if read_file_attrs(f).get("task_name") == task]
+    if not match:
+        continue
+    _, trial = next(iter_named_trials(match[0], load_depth=False))
+    frames = {c: trial.rgb(c) for c in ("left", "right", "top", "wrist")}
+    save_figure(fig_sample_demonstration(frames, TASKS[task].instruction), out / f"sample_{task}")
+
+# %% [markdown]
+# ## Activities and their tasks
+
+# %%
+rows = []
+for key, names in ACTIVITIES.items():
+    for i, n in enumerate(names, 1):
+        rows.append({"activity": ACTIVITY_TITLES[key], "step": i, "task": n, "skill": TASKS[n].skill,
+                     "instruction": TASKS[n].instruction, "trajectories": summary["per_task"].get(n, 0)})
+activities = pd.DataFrame(rows)
+save_table(activities, out / "activities")
+activities
