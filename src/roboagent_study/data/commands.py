@@ -20,6 +20,23 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--max-messages", type=int, default=20, help="errors / warnings listed (default 20)")
     p.set_defaults(handler=_validate_data)
 
+    p = subparsers.add_parser(
+        "collect",
+        help="record scripted demonstrations in the RoboSet layout (sizes from params.yaml)",
+        description="Run the scripted experts over the training tasks and scenes and write RoboSet "
+        ".h5 files. Defaults come from the `collect` section of params.yaml (at its `scale`); "
+        "options override them. Resumable: files that exist are skipped.",
+    )
+    p.add_argument("--params", default=None, help="params.yaml (default: found upwards from here)")
+    p.add_argument("--scale", default=None, help="smoke | default | paper (default: params.yaml's)")
+    p.add_argument("--out", default=None, help="dataset root folder")
+    p.add_argument("--tasks", nargs="*", default=None, metavar="TASK", help="tasks, or 'train'")
+    p.add_argument("--demos-per-task", type=int, default=None)
+    p.add_argument("--scenes", nargs="*", type=int, default=None)
+    p.add_argument("--workers", type=int, default=None, help="processes (0 = all cores)")
+    p.add_argument("--no-depth", action="store_true", help="do not record depth images")
+    p.set_defaults(handler=_collect)
+
 
 def _validate_data(args: argparse.Namespace) -> int:
     from roboagent_study.data.validate import validate_path  # lazy: keeps --help fast
@@ -27,3 +44,32 @@ def _validate_data(args: argparse.Namespace) -> int:
     report = validate_path(args.path, known_task_names=args.task_names)
     print(report.summary(max_messages=args.max_messages))
     return 0 if report.ok else 1
+
+
+def _collect(args: argparse.Namespace) -> int:
+    import json
+
+    from roboagent_study.data.collect import CollectConfig, collect
+    from roboagent_study.params import load_params
+
+    try:
+        section = dict(load_params(args.params, args.scale).get("collect", {}))
+        section["seed"] = load_params(args.params, args.scale).get("seed", 0)
+    except FileNotFoundError:
+        if args.params:
+            raise
+        section = {}
+    for key in ("out", "tasks", "scenes", "workers"):
+        if getattr(args, key) is not None:
+            section[key] = getattr(args, key)
+    if args.demos_per_task is not None:
+        section["demos_per_task"] = args.demos_per_task
+    if args.no_depth:
+        section["depth"] = False
+    summary = collect(CollectConfig(**section))
+    brief = {k: v for k, v in summary.items() if k not in ("config", "per_task")}
+    print(json.dumps(brief, indent=2))
+    failed = {t: d for t, d in summary["per_task"].items() if d["failed"]}
+    if failed:
+        print("tasks with failed (discarded) demonstrations:", json.dumps(failed))
+    return 0

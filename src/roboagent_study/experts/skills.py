@@ -190,6 +190,8 @@ def place(ctx: ExpertContext, obj: str, target_base: np.ndarray, drop: float = 0
     pitch = GRASPS[obj][1]
     above, yaw = carry_pose(ctx, obj, target_base + UP * approach_height, target_obj_yaw)
     down = above - UP * (approach_height - drop)
+    # fingertips that reach below a flat object stop at the surface: release from there
+    down[2] = max(down[2], target_base[2] + FINGERTIP_DEPTH * np.cos(pitch) + 0.004)
     above = above + _jit(ctx)
     yield from transit(ctx, above, yaw, CLOSED, pitch)        # carry it over the target
     yield Move(down, yaw, CLOSED, 0.08, pitch)                # lower until it touches

@@ -400,9 +400,13 @@ def _add_objects(spec: mujoco.MjSpec) -> None:
     _site(b, "cup_grasp", (0, 0, 0.055))
     # L3 appearances: a banana and a watermelon slice where training had butter.
     b = _free(spec, "banana", next(i))
-    _geom(b, "banana_body", CAP, (0.016, 0.045), pos=(0, 0, 0.016), quat=(0.7071, 0, 0.7071, 0),
-          rgba=(0.95, 0.85, 0.1, 1), mass=0.06, friction=grip)
-    _visual(b, "banana_tip", SPH, (0.008,), pos=(0.06, 0, 0.016), rgba=(0.3, 0.25, 0.1, 1))
+    # Two capsules at an angle: a curved banana that cannot roll away.
+    for k, sgn in enumerate((1, -1)):
+        quat = np.zeros(4)  # capsule axis along x (about y by 90 deg), then bent about z
+        mujoco.mju_mulQuat(quat, [np.cos(sgn * 0.1), 0, 0, np.sin(sgn * 0.1)], [np.cos(np.pi / 4), 0, np.sin(np.pi / 4), 0])
+        _geom(b, f"banana_body{k}", CAP, (0.016, 0.024), pos=(sgn * 0.024, 0.006, 0.016), quat=quat,
+              rgba=(0.95, 0.85, 0.1, 1), mass=0.03, friction=grip)
+    _visual(b, "banana_tip", SPH, (0.008,), pos=(0.052, 0.012, 0.016), rgba=(0.3, 0.25, 0.1, 1))
     _site(b, "banana_center", (0, 0, 0))
     _site(b, "banana_grasp", (0, 0, 0.018))
     b = _free(spec, "watermelon", next(i))
@@ -412,10 +416,12 @@ def _add_objects(spec: mujoco.MjSpec) -> None:
     _site(b, "watermelon_center", (0, 0, 0))
     _site(b, "watermelon_grasp", (0, 0, 0.03))
     b = _free(spec, "toast", next(i))
-    _geom(b, "toast_body", BOX, (0.04, 0.017, 0.012), pos=(0, 0, 0.012), rgba=(0.80, 0.55, 0.25, 1),
+    # A slice of toast standing on its edge, held by its rear end.
+    _geom(b, "toast_body", BOX, (0.04, 0.011, 0.035), pos=(0, 0, 0.035), rgba=(0.80, 0.55, 0.25, 1),
           mass=0.04, friction=grip)
+    _visual(b, "toast_crust", BOX, (0.041, 0.0115, 0.004), pos=(0, 0, 0.068), rgba=(0.55, 0.33, 0.12, 1))
     _site(b, "toast_center", (0, 0, 0))
-    _site(b, "toast_grasp", (-0.028, 0, 0.016))  # held by its rear end
+    _site(b, "toast_grasp", (-0.026, 0, 0.048))  # held by its rear end
     shapes = {
         "d_train_0": (CYL, (0.03, 0.045), (0.6, 0.6, 0.65, 1)),      # a tin
         "d_train_1": (BOX, (0.03, 0.04, 0.03), (0.4, 0.3, 0.6, 1)),  # a box

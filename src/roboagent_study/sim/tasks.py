@@ -113,7 +113,8 @@ def _in_fixture(world: KitchenWorld, x: float, y: float, r: float) -> bool:
     toaster = world.fixture_pos("toaster")
     if box(cab[0] + 0.02, cab[1] + q / 2, DRAWER_HALF[0] + 0.03, DRAWER_HALF[1] + abs(q) / 2 + 0.01):
         return True
-    if box(oven[0], oven[1], OVEN_HALF[0], OVEN_HALF[1]):
+    # the oven is tall: keep the hand (10 cm either side of the fingers) clear of it too
+    if box(oven[0], oven[1], OVEN_HALF[0] + 0.08, OVEN_HALF[1] + 0.08):
         return True
     door = world.joint("oven_door_hinge")
     if door > 0.2:
@@ -654,7 +655,7 @@ def _build_registry() -> dict[str, Task]:
                       b.update, dict(b.params), scene="kitchen_l4"))
     # Plasticity: the new task learned by fine-tuning.
     t.append(_task("place_toast_oven", "Place", "toast", "Place toast in the toaster oven", 35,
-                   table_object_setup("toast", held=True, center=(0.40, -0.12), oven_open=True),
+                   table_object_setup("toast", held=True, center=(0.50, 0.02), oven_open=True),
                    in_oven("toast", ("toast_center",)), split="plasticity", params={"target": "oven"}))
     # Activity membership comes from ACTIVITIES alone (one source of truth).
     t = [replace(x, activities=tuple(a for a, names in ACTIVITIES.items() if x.name in names)) for x in t]
