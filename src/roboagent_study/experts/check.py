@@ -70,7 +70,7 @@ def activity_episode(activity: str, seed: int, level: str = "L1", world: Kitchen
     world = world or KitchenWorld()
     rng = np.random.default_rng(seed)
     names = ACTIVITIES[activity]
-    state = sample_episode(world, get_task(names[0]), level, rng)
+    state = sample_episode(world, get_task(names[0]), level, rng, activity=activity)
     done = 0
     for i, name in enumerate(names):
         task = get_task(name)

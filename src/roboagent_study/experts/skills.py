@@ -71,7 +71,8 @@ def slide_drawer(ctx: ExpertContext, direction: int, close: bool) -> Iterator:
         direction = -int(np.sign(q)) or 1
         travel = -q
     else:
-        direction = direction or (1 if ctx.style.side > 0 else -1)
+        # "Slide open drawer" (no direction): the side the start state prepared, else either
+        direction = direction or ctx.state.get("direction") or (1 if ctx.style.side > 0 else -1)
         travel = direction * 0.155 - q
     handle = w.site_pos("drawer_handle")
     yaw = 0.0  # the hand's wide side along y, so it passes in front of the cabinet's shelf
@@ -253,13 +254,14 @@ def slide_out(ctx: ExpertContext, obj: str = "bowl") -> Iterator:
     pitch = GRASPS[obj][1]
     held_at = w.obj_pos(obj)
     out = held_at.copy()
-    out[0] = w.fixture_pos("oven")[0] + OVEN_FRONT - 0.10
+    out[0] = w.fixture_pos("oven")[0] + OVEN_FRONT - 0.05
     out[2] = max(held_at[2], 0.09)                      # over the open door
     ee_out, yaw = carry_pose(ctx, obj, out, None)
     yield Move(ee_out, yaw, CLOSED, 0.12, pitch)                          # out through the opening
     side = 1.0 if w.fixture_pos("oven")[1] < 0 else -1.0                   # towards the table's middle
     spot = out.copy()
     spot[1] = w.fixture_pos("oven")[1] + side * (OVEN_HALF[1] + 0.07)
+    spot[0] = w.fixture_pos("oven")[0] + OVEN_FRONT - 0.05   # beside the door, within easy reach
     spot[2] = 0.0
     yield from place(ctx, obj, spot, approach_height=0.06)
 

@@ -82,6 +82,8 @@ class RoboPenKitchenEnv(gym.Env):
         return self._renderer
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Options: ``task``, ``level``, ``scene`` (override the env's), ``activity`` (start a whole
+        activity whose first task is ``task``; continue it with ``switch_task``)."""
         super().reset(seed=seed)
         options = options or {}
         if "task" in options:
@@ -90,7 +92,7 @@ class RoboPenKitchenEnv(gym.Env):
             self.level = options["level"]
         check_level(self.task, self.level)
         self.state = sample_episode(self.world, self.task, self.level, self.np_random,
-                                    scene=options.get("scene", self.scene_name))
+                                    scene=options.get("scene", self.scene_name), activity=options.get("activity"))
         self.world.forward()
         return self._obs(), self._info(False)
 

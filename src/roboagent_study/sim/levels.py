@@ -13,7 +13,7 @@ import numpy as np
 
 from .robot import HOME_QPOS
 from .scenes import L2_DISTRACTORS, L2_TABLES, L2_WALLS, SCENES, TRAIN_SCENES
-from .tasks import LEVELS, Task
+from .tasks import LEVELS, Task, activity_start
 from .world import KitchenWorld
 
 #: Pose-noise scale of each level (1.0 = training).
@@ -36,8 +36,11 @@ def check_level(task: Task, level: str) -> None:
 
 
 def sample_episode(world: KitchenWorld, task: Task, level: str, rng: np.random.Generator,
-                   scene: str | None = None) -> dict:
-    """Lay out one episode of ``task`` at ``level``; returns the task state."""
+                   scene: str | None = None, activity: str | None = None) -> dict:
+    """Lay out one episode of ``task`` at ``level``; returns the task state.
+
+    With ``activity``, the episode starts the whole activity (whose first task is ``task``).
+    """
     check_level(task, level)
     jitter = JITTER[level]
     if task.scene is not None:
@@ -62,7 +65,8 @@ def sample_episode(world: KitchenWorld, task: Task, level: str, rng: np.random.G
     for joint in ("drawer_slide", "oven_door_hinge", "toaster_plunger"):
         world.set_joint(joint, 0.0)
     world.forward()
-    state = task.setup(world, rng, jitter)
+    setup = activity_start(activity) if activity else task.setup
+    state = setup(world, rng, jitter)
     distractors = list(sc.distractors)
     if level == "L2":
         k = int(rng.integers(2, 5))

@@ -250,10 +250,10 @@ def released(world, obj) -> bool:
 
 
 def on_table(obj: str):
-    """Resting on the table top, outside every fixture, not held."""
+    """Resting on the table top (touching it, whichever side down), outside every fixture, not held."""
     def ok(world, state):
         p = world.obj_pos(obj)
-        if p[2] > 0.012 or not released(world, obj):
+        if p[2] > 0.05 or not released(world, obj) or not world.touching_geom(obj, "table"):
             return False
         if in_drawer_xy(world, p) or inside_oven_xy(world, p):
             return False
@@ -291,7 +291,7 @@ def in_oven(obj: str, points: tuple[str, ...]):
 
 def out_of_oven(obj: str, points: tuple[str, ...]):
     def ok(world, state):
-        if not released(world, obj) or world.obj_pos(obj)[2] > 0.012:
+        if not released(world, obj) or not world.touching_geom(obj, "table"):
             return False
         return all(oven_frame(world, world.site_pos(s))[0] < OVEN_FRONT - 0.01 for s in points)
     return ok
@@ -387,18 +387,21 @@ def _context(world, rng, jitter, *objs, bowl_at=(0.36, 0.02)):
             world.place("plate", table_spot(world, rng, jitter, (0.36, -0.02), (0.02, 0.04)))
 
 
-def drawer_setup(q0: float | str, context=(), butter=False):
-    """Drawer at ``q0`` ('open' = randomly open to either side), optional context objects."""
+def drawer_setup(q0: float | str, context=(), butter=False, direction=None, bowl_at=(0.36, 0.02)):
+    """Drawer at ``q0`` ('open' = randomly open to either side), optional context objects.
+
+    ``direction`` (the side a generic "open" goes, drawn when None) is kept in the state.
+    """
     def setup(world, rng, jitter):
         q = q0
         if q == "open":
             q = float(rng.choice([-1, 1])) * (DRAWER_TRAVEL - 0.01 - abs(_u(rng, jitter, 0.02)))
         set_drawer(world, q)
-        state = {"direction": int(rng.choice([-1, 1]))}
+        state = {"direction": int(direction if direction is not None else rng.choice([-1, 1]))}
         if butter:
             # The butter lies at the end of the drawer that will be pulled out.
             world.place("butter", _drawer_item_spot(world, state["direction"], rng, jitter), np.pi / 2)
-        _context(world, rng, jitter, *context)
+        _context(world, rng, jitter, *context, bowl_at=bowl_at)
         return _record_start(world, state)
     return setup
 
@@ -666,6 +669,23 @@ def _build_registry() -> dict[str, Task]:
 
 
 TASKS: dict[str, Task] = _build_registry()
+
+#: Activities whose start is not simply their first task's start state: Cleaning Up begins with
+#: the kitchen left in use (drawer and oven open, a lid off its jar, the towel on the oven).
+ACTIVITY_STARTS: dict[str, Callable] = {
+    "cleaning_up": cleaning_setup(),
+    # Stow Bowl: the drawer shut, the bowl on the table clear of the drawer's path.
+    "stow_bowl": drawer_setup(0.0, ("bowl",), direction=1, bowl_at=(0.50, -0.03)),
+    # Serve Soup: the soup is in the closed oven.
+    "serve_soup": oven_setup(0.0, bowl="oven"),
+}
+
+
+def activity_start(activity: str) -> Callable:
+    """The initial-state sampler of a whole-activity episode."""
+    if activity not in ACTIVITIES:
+        raise ValueError(f"unknown activity {activity!r}; valid: {sorted(ACTIVITIES)}")
+    return ACTIVITY_STARTS.get(activity, TASKS[ACTIVITIES[activity][0]].setup)
 
 
 def get_task(name: str) -> Task:

@@ -206,6 +206,17 @@ class KitchenWorld:
                 return True
         return False
 
+    def touching_geom(self, obj: str, geom_name: str) -> bool:
+        """Whether any geom of ``obj`` touches the named geom (e.g. the table top)."""
+        d, m = self.data, self.model
+        b = self._obj_body[obj]
+        g = self.ids.geom(geom_name)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if (c.geom1 == g and m.geom_bodyid[c.geom2] == b) or (c.geom2 == g and m.geom_bodyid[c.geom1] == b):
+                return True
+        return False
+
     def held(self, obj: str) -> bool:
         """The object is pinched: both fingers touch it."""
         d, m = self.data, self.model
