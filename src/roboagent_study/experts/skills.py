@@ -154,7 +154,8 @@ def pick(ctx: ExpertContext, obj: str, lift: float = 0.10, opening: float = OPEN
     pos, yaw, pitch = grasp_pose(ctx, obj)
     axis = _axis(yaw, pitch)
     approach = ctx.style.approach
-    if inside_oven_xy(ctx.world, ctx.world.obj_pos(obj)):
+    where = ctx.world.obj_pos(obj)
+    if inside_oven_xy(ctx.world, where) and oven_frame(ctx.world, where)[2] < OVEN_TOP_Z - 0.03:
         # inside the oven the hand comes in level, under the oven's top, from well outside it
         axis = np.array([axis[0], axis[1], 0.0]) / max(1e-6, np.hypot(axis[0], axis[1]))
         approach = 0.12 + 0.3 * approach
@@ -194,7 +195,8 @@ def place(ctx: ExpertContext, obj: str, target_base: np.ndarray, drop: float = 0
     # fingertips that reach below a flat object stop at the surface: release from there
     down[2] = max(down[2], target_base[2] + FINGERTIP_DEPTH * np.cos(pitch) + 0.004)
     above = above + _jit(ctx)
-    yield from transit(ctx, above, yaw, CLOSED, pitch)        # carry it over the target
+    # a bowl held by its lug swings: carry it gently
+    yield from transit(ctx, above, yaw, CLOSED, pitch, speed=0.13 if obj == "bowl" else 0.2)  # over the target
     yield Move(down, yaw, CLOSED, 0.08, pitch)                # lower until it touches
     yield Grip(OPEN, 2)                                       # release
     yield Move(down - _axis(yaw, pitch) * 0.06 + UP * 0.04, yaw, OPEN, 0.15, pitch)  # back off
@@ -217,8 +219,9 @@ def place_in_drawer(ctx, obj) -> Iterator:
 def place_in_mug(ctx, obj) -> Iterator:
     w = ctx.world
     rim = container_rim(w, "mug")
-    target = np.array([*w.obj_pos("mug")[:2], rim[2] + 0.02])
-    yield from place(ctx, obj, target, drop=0.0, approach_height=0.05)
+    # let go just inside the mug's opening, so the teabag cannot bounce out
+    target = np.array([*w.obj_pos("mug")[:2], rim[2] - 0.015])
+    yield from place(ctx, obj, target, drop=0.0, approach_height=0.06)
 
 
 def cap(ctx: ExpertContext, lid: str, container: str) -> Iterator:

@@ -57,14 +57,16 @@ class ArmIK:
         return self.data.site_xpos[self.site].copy(), quat
 
     def solve(self, pos, quat, q0, iters: int = 60, tol: float = 5e-4,
-              rot_weight: float = 0.5, null_gain: float = 0.05) -> tuple[np.ndarray, float]:
+              rot_weight: float = 0.5, null_gain: float = 0.3) -> tuple[np.ndarray, float]:
         """Joint angles reaching ``pos``/``quat`` starting from ``q0``; returns (q, position error).
 
         If the warm start gets stuck (far targets, near-singular seeds) it retries from the rest
         posture and keeps the better solution.
         """
         q, err = self._solve(pos, quat, q0, iters, tol, rot_weight, null_gain)
-        if err > 5 * tol:
+        # Only a clear failure (1 cm) justifies a restart: a restart may land on another branch,
+        # and a jump between branches swings the arm through the scene.
+        if err > 0.01:
             q2, err2 = self._solve(pos, quat, self.rest, 4 * iters, tol, rot_weight, null_gain)
             if err2 < err:
                 return q2, err2

@@ -36,7 +36,7 @@ PARK_ORIGIN = np.array([-2.5, 0.0, 0.0])
 # Fixture dimensions (half sizes where noted) shared by tasks and experts.
 DRAWER_TRAVEL = 0.17          # drawer joint range is [-travel, +travel], 0 = closed
 DRAWER_HALF = (0.10, 0.13, 0.035)   # tray outer half size (x, y, wall height / 2)
-OVEN_HALF = (0.13, 0.18, 0.13)       # oven outer half size
+OVEN_HALF = (0.13, 0.19, 0.13)       # oven outer half size
 OVEN_DOOR_OPEN = 1.45                # hinge range [0, 1.45] rad, 0 = closed
 TOASTER_TRAVEL = 0.045               # plunger travel (m)
 WIPE_HALF = (0.05, 0.13)             # counter area to wipe, half size (x, y)
@@ -357,12 +357,12 @@ def _add_objects(spec: mujoco.MjSpec) -> None:
     b = _free(spec, "bowl", next(i))
     # A soup bowl with a lug handle: the gripper holds the lug, so the bowl can go deep into
     # the oven while the hand stays outside it.
-    _geom(b, "bowl_body", CYL, (0.04, 0.0225), pos=(0, 0, 0.0225), rgba=(0.85, 0.85, 0.9, 1), mass=0.12)
+    _geom(b, "bowl_body", CYL, (0.04, 0.0225), pos=(0, 0, 0.0225), rgba=(0.85, 0.85, 0.9, 1), mass=0.08)
     _visual(b, "bowl_inside", CYL, (0.033, 0.001), pos=(0, 0, 0.0455), rgba=(0.55, 0.3, 0.15, 1))
-    _geom(b, "bowl_lug", BOX, (0.022, 0.012, 0.007), pos=(0.058, 0, 0.036), rgba=(0.85, 0.85, 0.9, 1),
+    _geom(b, "bowl_lug", BOX, (0.022, 0.012, 0.008), pos=(0.058, 0, 0.036), rgba=(0.85, 0.85, 0.9, 1),
           mass=0.01, friction=grip)
     _site(b, "bowl_center", (0, 0, 0))
-    _site(b, "bowl_grasp", (0.068, 0, 0.05))
+    _site(b, "bowl_grasp", (0.068, 0, 0.058))
     b = _free(spec, "plate", next(i))
     _geom(b, "plate_body", CYL, (0.07, 0.006), pos=(0, 0, 0.006), rgba=(0.95, 0.95, 0.95, 1), mass=0.1)
     _site(b, "plate_center", (0, 0, 0))

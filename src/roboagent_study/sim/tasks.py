@@ -374,7 +374,7 @@ def _bowl_on_table(world, rng, jitter, center=(0.52, 0.0)):
 
 
 def _bowl_in_oven(world, rng, jitter):
-    world.place("bowl", oven_point(world, BOWL_IN_OVEN_X + _u(rng, jitter, 0.005), _u(rng, jitter, 0.03), OVEN_TRAY_Z),
+    world.place("bowl", oven_point(world, BOWL_IN_OVEN_X + _u(rng, jitter, 0.005), _u(rng, jitter, 0.015), OVEN_TRAY_Z),
                 np.pi + _u(rng, jitter, 0.15))
 
 
@@ -448,8 +448,8 @@ def oven_setup(angle: float | str, bowl: str | None = None, towel_on_top=False, 
 def bowl_setup(where: str, held: bool, oven_open=True, drawer_open=False):
     def setup(world, rng, jitter):
         set_door(world, OVEN_DOOR_OPEN - abs(_u(rng, jitter, 0.1)) if oven_open else 0.0)
-        if drawer_open:
-            set_drawer(world, float(rng.choice([-1, 1])) * (DRAWER_TRAVEL - 0.01))
+        if drawer_open:   # opened away from the bowl (towards the robot's left), as in Stow Bowl
+            set_drawer(world, DRAWER_TRAVEL - 0.01)
         if where == "table":
             _bowl_on_table(world, rng, jitter)
         else:
@@ -461,11 +461,13 @@ def bowl_setup(where: str, held: bool, oven_open=True, drawer_open=False):
     return setup
 
 
-def _jar_and_mug(world, rng, jitter, jar_lid_on=True, mug_lid_on=False, teabag="jar", lid_on_table=None):
+def _jar_and_mug(world, rng, jitter, jar_lid_on=True, mug_lid_on=False, teabag="jar", lid_on_table=None,
+                 mug=True):
     jar = table_spot(world, rng, jitter, (0.38, 0.12), (0.015, 0.015))
-    mug = table_spot(world, rng, jitter, (0.45, -0.15), (0.015, 0.015))
     world.place("jar", jar, _u(rng, jitter, 0.3))
-    world.place("mug", mug, _u(rng, jitter, 0.3))
+    if mug:
+        mug = table_spot(world, rng, jitter, (0.45, -0.15), (0.015, 0.015))
+        world.place("mug", mug, _u(rng, jitter, 0.3))
     world.forward()
     if jar_lid_on:
         world.place("jar_lid", container_rim(world, "jar") + np.array([0, 0, 0.001]), world.obj_yaw("jar"))
@@ -494,7 +496,8 @@ def tea_setup(jar_lid_on=True, mug_lid_on=False, teabag="jar", lid_on_table=None
 def cleaning_setup(held=None):
     """Cleaning Up: lid on the table by an open jar, drawer and oven left open, towel on the oven."""
     def setup(world, rng, jitter):
-        _jar_and_mug(world, rng, jitter, jar_lid_on=False, teabag="mug", lid_on_table="jar_lid")
+        # (the mug would stand where the open oven door lies: tea is over, it has been put away)
+        _jar_and_mug(world, rng, jitter, jar_lid_on=False, teabag="none", lid_on_table="jar_lid", mug=False)
         set_drawer(world, float(rng.choice([-1, 1])) * (DRAWER_TRAVEL - 0.01))
         set_door(world, OVEN_DOOR_OPEN - abs(_u(rng, jitter, 0.1)))
         world.place("towel", oven_point(world, -0.07 + _u(rng, jitter, 0.015), _u(rng, jitter, 0.04), OVEN_TOP_Z),
@@ -523,8 +526,8 @@ def toaster_setup(world, rng, jitter):
 
 def table_object_setup(obj: str, held=False, center=(0.42, 0.0), drawer_open=False, oven_open=False):
     def setup(world, rng, jitter):
-        if drawer_open:
-            set_drawer(world, float(rng.choice([-1, 1])) * (DRAWER_TRAVEL - 0.01))
+        if drawer_open:   # opened away from the object on the table
+            set_drawer(world, DRAWER_TRAVEL - 0.01)
         if oven_open:
             set_door(world, OVEN_DOOR_OPEN - abs(_u(rng, jitter, 0.1)))
         yaw = _u(rng, jitter, 0.6) + (0.0 if GRASPS.get(obj, (0, 0.0))[1] else float(rng.choice([0, np.pi / 2])))
