@@ -11,20 +11,19 @@ params_file = "params.yaml"
 from pathlib import Path
 
 import pandas as pd
-import yaml
 
 from roboagent_study.analysis.dataset_figs import (fig_sample_demonstration, fig_skill_distribution,
                                                    save_figure, save_table)
 from roboagent_study.data.report import dataset_summary, landscape_rows, skill_distribution
 from roboagent_study.data.roboset import find_files, iter_named_trials, read_file_attrs
 from roboagent_study.params import load_params
+from roboagent_study.reference import paper_numbers
 from roboagent_study.sim.tasks import ACTIVITIES, ACTIVITY_TITLES, SKILLS, TASKS
 
 params = load_params(params_file, scale)
 data_dir = Path(params["collect"]["out"])
 out = Path(params["dataset_report"]["out"])
-paper = yaml.safe_load(Path(params.get("reference_dir", "../shared/reference"), "paper_numbers.yaml").read_text()) \
-    if Path(params.get("reference_dir", "../shared/reference"), "paper_numbers.yaml").exists() else {"dataset": {"landscape_table": []}}
+paper = paper_numbers()
 
 # %%
 summary = dataset_summary(data_dir)
