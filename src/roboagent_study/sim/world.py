@@ -50,6 +50,7 @@ class KitchenWorld:
         self._obj_qadr = {o: self.ids.joint_qpos(f"{o}_free") for o in OBJECTS}
         self._obj_dadr = {o: self.ids.joint_dof(f"{o}_free") for o in OBJECTS}
         self._obj_geoms = {o: np.flatnonzero(m.geom_bodyid == b) for o, b in self._obj_body.items()}
+        self._finger_bodies = np.array([self.ids.body("panda0_leftfinger"), self.ids.body("panda0_rightfinger")])
         self._geom_contype = m.geom_contype.copy()
         self._geom_conaff = m.geom_conaffinity.copy()
         self._park_qpos = {o: m.qpos0[a:a + 7].copy() for o, a in self._obj_qadr.items()}
@@ -193,44 +194,32 @@ class KitchenWorld:
     def body_of_geom(self, geom: int) -> str:
         return self.model.body(self.model.geom_bodyid[geom]).name
 
+    def _contact_bodies(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(geom1, geom2, body1, body2) of the current contacts, as arrays."""
+        n = self.data.ncon
+        g1 = self.data.contact.geom1[:n]
+        g2 = self.data.contact.geom2[:n]
+        return g1, g2, self.model.geom_bodyid[g1], self.model.geom_bodyid[g2]
+
+    def _touching_bodies(self, obj: str) -> np.ndarray:
+        _, _, b1, b2 = self._contact_bodies()
+        b = self._obj_body[obj]
+        return np.concatenate([b2[b1 == b], b1[b2 == b]])
+
     def touching(self, obj: str, other_prefix: str) -> bool:
         """Whether any geom of ``obj`` touches a body whose name starts with ``other_prefix``."""
-        d, m = self.data, self.model
-        b = self._obj_body[obj]
-        for i in range(d.ncon):
-            c = d.contact[i]
-            b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
-            if b1 == b and m.body(b2).name.startswith(other_prefix):
-                return True
-            if b2 == b and m.body(b1).name.startswith(other_prefix):
-                return True
-        return False
+        return any(self.model.body(int(o)).name.startswith(other_prefix) for o in set(self._touching_bodies(obj)))
 
     def touching_geom(self, obj: str, geom_name: str) -> bool:
         """Whether any geom of ``obj`` touches the named geom (e.g. the table top)."""
-        d, m = self.data, self.model
-        b = self._obj_body[obj]
-        g = self.ids.geom(geom_name)
-        for i in range(d.ncon):
-            c = d.contact[i]
-            if (c.geom1 == g and m.geom_bodyid[c.geom2] == b) or (c.geom2 == g and m.geom_bodyid[c.geom1] == b):
-                return True
-        return False
+        g1, g2, b1, b2 = self._contact_bodies()
+        b, g = self._obj_body[obj], self.ids.geom(geom_name)
+        return bool(np.any(((g1 == g) & (b2 == b)) | ((g2 == g) & (b1 == b))))
 
     def held(self, obj: str) -> bool:
         """The object is pinched: both fingers touch it."""
-        d, m = self.data, self.model
-        b = self._obj_body[obj]
-        touched = set()
-        for i in range(d.ncon):
-            c = d.contact[i]
-            b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
-            other = b2 if b1 == b else b1 if b2 == b else None
-            if other is not None:
-                name = m.body(other).name
-                if name.endswith("finger"):
-                    touched.add(name)
-        return len(touched) == 2
+        touched = self._touching_bodies(obj)
+        return bool(np.isin(self._finger_bodies, touched).all())
 
     # --- physics --------------------------------------------------------------------------
     def forward(self) -> None:
