@@ -20,4 +20,4 @@ def released_sentences() -> set[str]:
     if not path.exists():
         pytest.skip(f"reference file {path} is absent")
     data = json.loads(path.read_text())
-    return {d["text"] if isinstance(d, dict) else d for d in data["instructions"]}
+    return {(d["text"] if isinstance(d, dict) else d).strip() for d in data["instructions"]}
