@@ -1,0 +1,108 @@
+"""The ``roboagent-study evaluate`` sub-command (heavy imports happen only when it runs).
+
+::
+
+    roboagent-study evaluate --checkpoint runs/mt_act_s0 --level L1 L2 --episodes 10
+    roboagent-study evaluate --method expert --level L1 --tasks slide_open_drawer --episodes 3
+    roboagent-study evaluate --checkpoint runs/mt_act_s0 --level L1 --conditions none blocked_1 perturbed
+    roboagent-study evaluate --checkpoint runs/mt_act_s0 --level L1 --activities all
+
+Rows go to ``results/evaluation/<run>/episodes.csv`` (``--out`` to change); a rerun resumes.
+Options left out come from the ``evaluation`` section of ``--params`` (default ``params.yaml``
+when it exists), then from ``EvalConfig``'s defaults.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+DEFAULT_OUT_ROOT = Path("results") / "evaluation"
+
+
+def add_evaluate_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--checkpoint", default=None,
+                        help="checkpoint file or training run folder (best.pt, else last.pt)")
+    parser.add_argument("--method", default=None,
+                        help="policy name to expect in the checkpoint, or a stand-in without one: expert, hold")
+    parser.add_argument("--level", "--levels", dest="levels", nargs="+", default=None,
+                        help="generalization level(s): L1 L2 L3 L4 (train for a sanity check)")
+    parser.add_argument("--episodes", type=int, default=None, help="episodes per task and level")
+    parser.add_argument("--tasks", nargs="+", default=None, help="task names (default: every task of each level)")
+    parser.add_argument("--activities", nargs="+", default=None,
+                        help="whole activities to run (names, or 'all'); at L1 / L2 only")
+    parser.add_argument("--activity-episodes", type=int, default=None, help="episodes per activity and level")
+    parser.add_argument("--conditions", nargs="+", default=None,
+                        help="none blocked_1 blocked_2 blocked_3 perturbed (default: none)")
+    parser.add_argument("--workers", type=int, default=None, help="rollout processes (0 = all cores, 1 = in-process)")
+    parser.add_argument("--envs-per-worker", type=int, default=None,
+                        help="envs stepped in lockstep per batched policy call")
+    parser.add_argument("--image-size", type=int, nargs=2, metavar=("H", "W"), default=None,
+                        help="camera image size (default: the policy's image_hw, else the env default)")
+    parser.add_argument("--horizon", type=int, default=None, help="steps per task (default: each task's own)")
+    parser.add_argument("--device", default=None, help="policy device: cpu, cuda, auto")
+    parser.add_argument("--videos", type=int, default=None, dest="videos_per_level", help="videos per level")
+    parser.add_argument("--out", default=None, help="results folder (default results/evaluation/<run>)")
+    parser.add_argument("--run-name", default=None, help="the run's label in rows (default: its folder name)")
+    parser.add_argument("--params", default="params.yaml", help="params file with an `evaluation` section")
+    parser.add_argument("--no-resume", action="store_true",
+                        help="refuse to write into a folder that already holds episodes.csv")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def build_run(args: argparse.Namespace):
+    """(config, policy source, out folder) from parsed arguments; every check happens here."""
+    from .config import EvalConfig
+    from .policy_loader import policy_spec
+
+    config = EvalConfig.from_params(
+        args.params, levels=args.levels, episodes=args.episodes, tasks=args.tasks, activities=args.activities,
+        activity_episodes=args.activity_episodes, conditions=args.conditions, workers=args.workers,
+        envs_per_worker=args.envs_per_worker, image_size=args.image_size, horizon=args.horizon,
+        device=args.device, videos_per_level=args.videos_per_level, resume=False if args.no_resume else None)
+    source, info = policy_spec(args.method, args.checkpoint, config.device, args.run_name)
+    hw = info.get("image_hw")
+    if hw is not None:
+        if config.image_size is not None and tuple(config.image_size) != tuple(hw):
+            raise ValueError(f"--image-size {list(config.image_size)} differs from the policy's image_hw {list(hw)}")
+        config.image_size = tuple(hw)
+    out = Path(args.out) if args.out else DEFAULT_OUT_ROOT / source.run
+    return config, source, out
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    from .metrics import level_table
+    from .runner import evaluate
+
+    config, source, out = build_run(args)
+    try:
+        result = evaluate(config, source, out, progress=not args.quiet, log=lambda m: print(m, file=sys.stderr))
+    except RuntimeError as err:
+        print(f"roboagent-study evaluate: error: {err}", file=sys.stderr)
+        return 1
+    table = level_table(result.rows)
+    if not table.empty:
+        print(table.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    t = result.timing
+    if result.new_rows:
+        print(f"{len(result.new_rows)} episodes in {t['elapsed_s']:.1f} s: {t['episodes_per_min']:.1f} episodes/min "
+              f"(render {t['render_share']:.0%}, sim {t['sim_share']:.0%}, policy {t['policy_share']:.0%}, "
+              f"reset {t['reset_share']:.0%}); {result.skipped} resumed; rows in {out / 'episodes.csv'}")
+    for e in result.errors:
+        print(f"FAILED {e['kind']} {e['unit']} level {e['level']} condition {e['condition']} episode "
+              f"{e['episode']} seed {e['seed']}: {e['error']}", file=sys.stderr)
+    return 1 if result.errors else 0
+
+
+def add_commands(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "evaluate",
+        help="evaluate a trained policy (or a stand-in) at generalization levels L1-L4",
+        description="Roll out a policy in the kitchen at the requested levels, robustness conditions and "
+                    "activities, in parallel workers; per-episode rows, summary, timing and videos go to "
+                    "results/evaluation/<run>/.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    add_evaluate_arguments(parser)
+    parser.set_defaults(handler=_evaluate)

@@ -1,0 +1,110 @@
+"""The one place the harness touches the training code: method names and checkpoint loading.
+
+A *method* is a registered policy name (``policies.registry``; its weights come from a
+checkpoint) or a stand-in (``stand_ins.STAND_INS``: ``expert``, ``hold``; no checkpoint).
+``--checkpoint`` is a checkpoint file or a run folder (``best.pt``, else ``last.pt``, as the
+trainer writes them). Should the checkpoint format change, only this module changes.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from .stand_ins import STAND_INS
+
+#: Checkpoints a run folder is searched for, best first (training.trainer's names).
+RUN_CHECKPOINTS = ("best.pt", "last.pt")
+
+
+def available_methods() -> list[str]:
+    from ..policies.registry import available_policies
+
+    return sorted(set(available_policies()) | set(STAND_INS))
+
+
+def resolve_checkpoint(path: str | os.PathLike) -> Path:
+    """The checkpoint file ``path`` names: the file itself, or a run folder's best / last."""
+    path = Path(path)
+    if path.is_file():
+        return path
+    if path.is_dir():
+        for name in RUN_CHECKPOINTS:
+            if (path / name).is_file():
+                return path / name
+        raise FileNotFoundError(f"run folder {path} holds no checkpoint ({' or '.join(RUN_CHECKPOINTS)})")
+    raise FileNotFoundError(f"no checkpoint or run folder at {path}")
+
+
+def resolve_device(device: str) -> str:
+    if device == "auto":
+        import torch
+
+        return "cuda" if torch.cuda.is_available() else "cpu"
+    return device
+
+
+def load_policy(checkpoint_path: str | os.PathLike, device: str = "cpu"):
+    """The policy saved at ``checkpoint_path`` (file or run folder), in eval mode on ``device``."""
+    from ..training.checkpoint import load_policy as load_checkpoint_policy
+
+    return load_checkpoint_policy(resolve_checkpoint(checkpoint_path), map_location=resolve_device(device))
+
+
+@dataclass(frozen=True)
+class PolicySpec:
+    """What a worker needs to build its policy once (plain data: it crosses process boundaries).
+
+    method: registered policy name or stand-in.  checkpoint: resolved file (None for stand-ins).
+    device: torch device.  run: the run's label in result rows.
+    """
+
+    method: str
+    checkpoint: str | None
+    device: str = "cpu"
+    run: str = ""
+
+    @property
+    def batched(self) -> bool:
+        """Whether the policy steps several envs per call (``act_batch``, no env access)."""
+        if self.method in STAND_INS:
+            cls = STAND_INS[self.method]
+            return hasattr(cls, "act_batch") and not hasattr(cls, "bind_env")
+        return True  # every registered policy implements ``Policy.act_batch``
+
+    def build(self):
+        if self.method in STAND_INS:
+            return STAND_INS[self.method]()
+        return load_policy(self.checkpoint, self.device)
+
+
+def policy_spec(method: str | None, checkpoint: str | os.PathLike | None, device: str = "cpu",
+                run: str | None = None) -> tuple[PolicySpec, dict]:
+    """Check a method / checkpoint pair before anything runs; returns the spec and what the
+    checkpoint says about the policy (``image_hw``, ``policy_name``; empty for stand-ins).
+
+    Raises ValueError (unknown method, method / checkpoint mismatch) or FileNotFoundError.
+    """
+    if method is not None and method not in available_methods():
+        raise ValueError(f"unknown method {method!r}; known methods: {available_methods()}")
+    if method in STAND_INS:
+        if checkpoint is not None:
+            raise ValueError(f"method {method!r} is a stand-in and takes no checkpoint")
+        return PolicySpec(method, None, device, run or method), {}
+    if checkpoint is None:
+        raise ValueError(f"method {method or '(from checkpoint)'} needs --checkpoint "
+                         f"(stand-ins without one: {sorted(STAND_INS)})")
+    path = resolve_checkpoint(checkpoint)
+    from ..training.checkpoint import load_checkpoint
+
+    ckpt = load_checkpoint(path, map_location="cpu")
+    name = ckpt["policy_name"]
+    if method is not None and name != method:
+        raise ValueError(f"checkpoint {path} holds a {name!r} policy, not {method!r}")
+    if name not in available_methods():
+        raise ValueError(f"checkpoint {path} holds an unknown policy {name!r}; known: {available_methods()}")
+    hw = (ckpt.get("policy_config") or {}).get("image_hw")
+    info = {"policy_name": name, "image_hw": tuple(hw) if hw else None}
+    label = run or (Path(checkpoint).name if Path(checkpoint).is_dir() else path.parent.name or path.stem)
+    return PolicySpec(name, str(path.resolve()), device, label), info

@@ -1,0 +1,135 @@
+"""The harness end to end: reproducible rows, serial == parallel == lockstep, activities, crashes."""
+
+import pytest
+from conftest import RELIABLE, fake_embeddings, outcomes
+from eval_testing import CountingExpert, CrashingSource, InProcessSource
+
+from roboagent_study.cli import main
+from roboagent_study.evaluation.policy_loader import PolicySpec
+from roboagent_study.evaluation.results import read_rows
+from roboagent_study.evaluation.runner import evaluate
+from roboagent_study.sim.tasks import ACTIVITIES, get_task
+
+EXPERT = PolicySpec("expert", None, run="expert")
+
+
+@pytest.fixture(scope="module")
+def serial_rows(tmp_path_factory):
+    from roboagent_study.evaluation.config import EvalConfig
+
+    cfg = EvalConfig(levels=("L1",), episodes=2, tasks=RELIABLE, image_size=(48, 84), horizon=6, workers=1,
+                     videos_per_level=1, conditions=("none", "blocked_2"))
+    return cfg, evaluate(cfg, EXPERT, tmp_path_factory.mktemp("serial"))
+
+
+def test_same_seed_gives_the_same_rows(serial_rows, tmp_path):
+    cfg, first = serial_rows
+    again = evaluate(cfg, EXPERT, tmp_path)
+    assert not first.errors and len(first.rows) == 8
+    assert outcomes(again.rows) == outcomes(first.rows)
+    assert outcomes(read_rows(first.out_dir / "episodes.csv")) == outcomes(first.rows)
+
+
+def test_parallel_gives_the_serial_rows(serial_rows, tmp_path):
+    cfg, serial = serial_rows
+    cfg.workers, cfg.videos_per_level = 2, 0
+    par = evaluate(cfg, EXPERT, tmp_path)
+    assert par.timing["workers"] == 2
+    assert outcomes(par.rows) == outcomes(serial.rows)
+
+
+def test_lockstep_batches_give_the_one_at_a_time_rows(tmp_path, tiny_config):
+    hold = PolicySpec("hold", None, run="hold")
+    cfg = tiny_config(episodes=3, horizon=4)
+    one = evaluate(cfg, hold, tmp_path / "one")
+    cfg.envs_per_worker = 3
+    batched = evaluate(cfg, hold, tmp_path / "batched")
+    assert batched.timing["envs_per_worker"] == 3 and len(batched.rows) == 6
+    assert outcomes(batched.rows) == outcomes(one.rows)
+
+
+def test_timing_and_videos(serial_rows):
+    _, res = serial_rows
+    t = res.timing
+    assert t["episodes_per_min"] > 0 and 0 < t["render_share"] < 1 and 0 < t["sim_share"] < 1
+    mp4 = [p for p in res.videos if p.suffix == ".mp4"]
+    gif = [p for p in res.videos if p.suffix == ".gif"]
+    assert len(mp4) == len(gif) == 1 and mp4[0].stat().st_size > 1000
+    import imageio.v2 as imageio
+
+    frame = imageio.get_reader(mp4[0]).get_data(0)
+    assert frame.shape[1] == 4 * 84 * 2  # four views side by side, scaled x2
+    assert imageio.mimread(gif[0])[0].shape[1] <= 640
+
+
+def test_an_activity_with_the_expert_standing_in_completes(tmp_path, tiny_config, monkeypatch):
+    # The first two tasks of Cleaning Up as an activity of its own (the experts of some later
+    # tasks are still being tuned): the lid is picked from the table, then capped on the jar.
+    tasks = ACTIVITIES["cleaning_up"][:2]
+    assert tasks == ("pick_lid_table", "cap_jar")
+    monkeypatch.setitem(ACTIVITIES, "lid_back_on", tasks)
+    instructions = [get_task(t).instruction for t in tasks]
+    emb = fake_embeddings(instructions)
+    expert = CountingExpert()
+    cfg = tiny_config(tasks=(), activities=("lid_back_on",), episodes=1, horizon=None)
+    res = evaluate(cfg, InProcessSource(expert, method="expert"), tmp_path, embeddings=emb)
+    row, = res.rows
+    assert (row["kind"], row["activity"], row["n_tasks"]) == ("activity", "lid_back_on", 2)
+    assert row["tasks_completed"] == 2 and row["success"] == 1
+    assert row["steps"] <= sum(get_task(t).horizon for t in tasks)
+    # One reset per task (a fresh expert from where the last one left the world), and the
+    # instruction the policy conditions on switches once, from the first task's to the second's.
+    assert expert.resets == 2
+    switches = [i for i in range(1, len(expert.langs)) if (expert.langs[i] != expert.langs[i - 1]).any()]
+    assert len(switches) == 1 and len(expert.langs) == row["steps"]
+    assert (expert.langs[0] == emb[instructions[0]]).all() and (expert.langs[-1] == emb[instructions[1]]).all()
+
+
+def test_an_activity_stops_at_the_first_task_out_of_time(tmp_path, tiny_config):
+    cfg = tiny_config(tasks=(), activities=("baking_prep",), episodes=1, horizon=3)
+    row, = evaluate(cfg, PolicySpec("hold", None, run="hold"), tmp_path).rows
+    assert (row["tasks_completed"], row["success"], row["steps"], row["n_tasks"]) == (0, 0, 3, 4)
+
+
+def test_a_crashing_worker_is_reported_and_a_rerun_fills_the_gap(tmp_path, tiny_config):
+    cfg = tiny_config(tasks=("slide_open_drawer", "pick_cup_table", "plunge_toaster"), episodes=1, horizon=3,
+                      workers=2)
+    res = evaluate(cfg, CrashingSource("pick_cup_table", hard=True), tmp_path)
+    err, = res.errors
+    assert (err["unit"], err["seed"]) == ("pick_cup_table", 10_000_000 + err["seed"] % 10_000_000)
+    assert "worker crashed" in err["error"]
+    assert sorted(r["task"] for r in res.rows) == ["plunge_toaster", "slide_open_drawer"]
+    assert len(read_rows(tmp_path / "errors.csv")) == 1
+    # The rerun evaluates only what is missing and appends it.
+    cfg.workers = 1
+    again = evaluate(cfg, PolicySpec("expert", None, run="crash_test"), tmp_path)
+    assert again.skipped == 2 and [r["task"] for r in again.new_rows] == ["pick_cup_table"]
+    assert not again.errors and not (tmp_path / "errors.csv").exists()
+    assert len(read_rows(tmp_path / "episodes.csv")) == 3
+
+
+def test_a_policy_exception_is_reported_with_task_and_seed(tmp_path, tiny_config):
+    res = evaluate(tiny_config(episodes=1, horizon=3), CrashingSource("plunge_toaster", hard=False), tmp_path)
+    err, = res.errors
+    assert err["unit"] == "plunge_toaster" and "policy failure" in err["error"] and "Traceback" in err["traceback"]
+    assert [r["task"] for r in res.rows] == ["slide_open_drawer"]
+
+
+def test_cli_smoke(tmp_path, capsys):
+    out = tmp_path / "run"
+    rc = main(["evaluate", "--method", "expert", "--level", "L1", "--tasks", "plunge_toaster", "--episodes", "1",
+               "--horizon", "3", "--image-size", "48", "84", "--workers", "1", "--videos", "0", "--out", str(out),
+               "--quiet", "--params", str(tmp_path / "none.yaml")])
+    assert rc == 0
+    assert len(read_rows(out / "episodes.csv")) == 1
+    assert {"summary.json", "timing.json", "eval_config.json"} <= {p.name for p in out.iterdir()}
+    assert "episodes/min" in capsys.readouterr().out
+
+
+def test_resume_refuses_other_settings(tmp_path, tiny_config):
+    cfg = tiny_config(tasks=("plunge_toaster",), episodes=1, horizon=2)
+    evaluate(cfg, EXPERT, tmp_path)
+    assert evaluate(cfg, EXPERT, tmp_path).skipped == 1
+    cfg.horizon = 3
+    with pytest.raises(ValueError, match="horizon: 2 -> 3"):
+        evaluate(cfg, EXPERT, tmp_path)
