@@ -44,6 +44,10 @@ ACTIVITIES = {
 ACTIVITY_TITLES = {"heat_soup": "Heat Soup", "serve_soup": "Serve Soup", "baking_prep": "Baking Prep",
                    "making_tea": "Making Tea", "cleaning_up": "Cleaning Up", "stow_bowl": "Stow Bowl"}
 
+#: Minimum evaluation horizon (5 Hz steps) per skill, from the experts' longest demonstrations.
+SKILL_HORIZON = {"Slide-Open": 45, "Slide-Close": 45, "Flap-Open": 65, "Flap-Close": 70, "Plunge": 40,
+                 "Pick": 45, "Place": 55, "Wipe": 75, "Slide-in": 60, "Slide-out": 60, "Cap": 40, "Uncap": 40}
+
 # Thresholds of the success predicates.
 DRAWER_OPEN_Q = 0.12
 DRAWER_CLOSED_Q = 0.015
@@ -663,8 +667,10 @@ def _build_registry() -> dict[str, Task]:
     t.append(_task("place_toast_oven", "Place", "toast", "Place toast in the toaster oven", 35,
                    table_object_setup("toast", held=True, center=(0.50, 0.02), oven_open=True),
                    in_oven("toast", ("toast_center",)), split="plasticity", params={"target": "oven"}))
-    # Activity membership comes from ACTIVITIES alone (one source of truth).
-    t = [replace(x, activities=tuple(a for a, names in ACTIVITIES.items() if x.name in names)) for x in t]
+    # Activity membership comes from ACTIVITIES alone (one source of truth); every horizon leaves
+    # a policy at least ~1.3x the expert's longest demonstration of the skill.
+    t = [replace(x, activities=tuple(a for a, names in ACTIVITIES.items() if x.name in names),
+                 horizon=max(x.horizon, SKILL_HORIZON[x.skill])) for x in t]
     reg = {x.name: x for x in t}
     if len(reg) != len(t):
         raise AssertionError("duplicate task names")
