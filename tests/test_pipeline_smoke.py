@@ -55,3 +55,16 @@ def test_dataset_report_outputs(smoke_run):
 def test_executed_notebook_is_a_pipeline_output(smoke_run):
     assert (smoke_run / "build" / "notebooks" / "01_dataset.ipynb").exists()
     assert not list((smoke_run / "notebooks").glob("*.ipynb")), "notebook sources stay jupytext scripts"
+
+
+def test_training_and_evaluation_outputs(smoke_run):
+    metrics = pd.read_csv(smoke_run / "results" / "training" / "mt_act_metrics.csv")
+    assert {"step", "train_loss", "val_loss"} <= set(metrics.columns) and metrics["step"].max() >= 1
+    assert (smoke_run / "runs" / "mt_act" / "best.pt").exists()
+    rows = pd.read_csv(smoke_run / "results" / "evaluation" / "mt_act" / "episodes.csv")
+    need = {"method", "run", "task", "level", "condition", "seed", "success", "steps"}
+    assert need <= set(rows.columns)
+    assert set(rows["task"]) == {"slide_open_drawer_l2r", "pick_butter_drawer", "flap_open_oven"}
+    assert set(rows["method"]) == {"mt_act"} and set(rows["level"]) == {"L1"}
+    assert rows["seed"].min() >= 1_000_000, "evaluation seeds never overlap training seeds"
+    assert rows["success"].isin([0, 1]).all()

@@ -175,9 +175,9 @@ class EvalConfig:
         if isinstance(params, (str, os.PathLike)):
             path = Path(params)
             if path.is_file():
-                import yaml
+                from ..params import load_params   # the active scale's profile applies
 
-                section = dict((yaml.safe_load(path.read_text()) or {}).get("evaluation") or {})
+                section = dict(load_params(path).get("evaluation") or {})
         elif params is not None:
             section = dict(params.get("evaluation", params))
         valid = {f.name for f in dataclasses.fields(cls)}

@@ -80,8 +80,32 @@ def run_training(
     return trainer.fit()
 
 
+def config_from_params(params: Mapping[str, Any], run: str) -> dict[str, Any]:
+    """The training config of run ``run`` of ``params.yaml``: ``runs.<run>`` names a policy of
+    ``policies`` and may override its params, the ``trainer`` and the ``training_data`` sections."""
+    from roboagent_study.params import deep_merge
+
+    runs = dict(params.get("runs") or {})
+    if run not in runs:
+        raise ValueError(f"unknown run {run!r}; runs in params.yaml: {sorted(runs)}")
+    spec = dict(runs[run] or {})
+    policy = spec.get("policy", run)
+    policies = dict(params.get("policies") or {})
+    if policy not in policies:
+        raise ValueError(f"run {run!r} names policy {policy!r}, not in params.yaml's policies {sorted(policies)}")
+    return {
+        "policy": {"name": policy, "params": deep_merge(policies[policy], spec.get("params") or {})},
+        "trainer": deep_merge(dict(params.get("trainer") or {}), spec.get("trainer") or {}),
+        "data": deep_merge(dict(params.get("training_data") or {}), spec.get("data") or {}),
+    }
+
+
 def add_train_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--config", required=True, help="YAML or JSON file: policy / trainer / data sections")
+    src = parser.add_mutually_exclusive_group(required=True)
+    src.add_argument("--config", help="YAML or JSON file: policy / trainer / data sections")
+    src.add_argument("--from-params", metavar="RUN", help="a run of params.yaml's `runs` section (at its scale)")
+    parser.add_argument("--params", default=None, help="params.yaml for --from-params (default: found upwards)")
+    parser.add_argument("--scale", default=None, help="scale for --from-params (default: params.yaml's)")
     parser.add_argument("--data", default=None, help="dataset folder (not needed for data kind 'synthetic')")
     parser.add_argument("--run-dir", required=True, help="output folder: checkpoints, metrics.csv")
     parser.add_argument("--resume", action="store_true", help="continue the run in --run-dir from last.pt")
@@ -101,7 +125,12 @@ def _init_distributed(config: Mapping[str, Any]) -> bool:
 
 
 def run_from_args(args: argparse.Namespace) -> int:
-    config = load_config_file(args.config)
+    if getattr(args, "from_params", None):
+        from roboagent_study.params import load_params
+
+        config = config_from_params(load_params(args.params, args.scale), args.from_params)
+    else:
+        config = load_config_file(args.config)
     distributed = _init_distributed(config)
     try:
         result = run_training(config, args.data, args.run_dir, resume=args.resume)
