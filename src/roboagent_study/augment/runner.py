@@ -1,0 +1,189 @@
+"""Augmenting a whole dataset: every RoboSet file under a folder, in parallel, resumable.
+
+For an input file ``in/<rel>/<stem>.h5`` with K trials, copy ``k`` of every trial is written to
+``out/<rel>/<stem><suffix><k:02d>.h5`` (K trials, flagged ``augmented``, each with the prompt it
+was painted from and its source trajectory). With ``out == in`` the copies sit beside the
+originals and a dataset reading the folder sees both. Files are written atomically
+(``data.roboset.write_trials``), so an existing output is complete: a rerun skips it and picks
+up where an interrupted run stopped. Inputs that are themselves augmented are never augmented
+again.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import h5py
+
+from ..data.roboset import (
+    ATTR_AUGMENTED,
+    ATTR_TRAJECTORY_ID,
+    find_files,
+    iter_named_trials,
+    list_trials,
+    read_file_attrs,
+    write_trials,
+)
+from .config import AugmentConfig
+from .pipeline import ATTR_COPY, Backends, analyse_trial, augment_copy, make_backends
+
+ATTR_SOURCE_FILE = "augment_source_file"
+
+
+@dataclass
+class FileJob:
+    """One input file and the copies of it still to write."""
+
+    source: Path
+    relative: str
+    outputs: dict[int, Path]
+
+
+@dataclass
+class AugmentSummary:
+    """What a run did.
+
+    inputs: input files considered. skipped: files whose every output already existed.
+    written: output files written. trials: source trials augmented. frames: augmented frames
+    written (time steps x copies). seconds: wall time of the run.
+    """
+
+    inputs: int = 0
+    skipped: int = 0
+    written: list[Path] = field(default_factory=list)
+    trials: int = 0
+    frames: int = 0
+    seconds: float = 0.0
+
+    @property
+    def frames_per_s(self) -> float:
+        """Augmented frames (one time step of every camera) written per second of wall time."""
+        return self.frames / self.seconds if self.seconds > 0 else 0.0
+
+    def to_dict(self) -> dict:
+        return {"inputs": self.inputs, "skipped": self.skipped, "written": len(self.written),
+                "trials": self.trials, "frames": self.frames, "seconds": round(self.seconds, 3),
+                "frames_per_s": round(self.frames_per_s, 3)}
+
+
+def output_path(source: Path, in_root: Path, out_root: Path, cfg: AugmentConfig, copy: int) -> Path:
+    rel = source.relative_to(in_root) if in_root.is_dir() else Path(source.name)
+    return out_root / rel.parent / f"{source.stem}{cfg.suffix}{copy:02d}.h5"
+
+
+def is_complete(path: Path, num_trials: int) -> bool:
+    """An output that exists, opens, and holds ``num_trials`` trials."""
+    if not path.is_file():
+        return False
+    try:
+        with h5py.File(path, "r") as f:
+            return len(list_trials(f)) == num_trials
+    except OSError:
+        return False
+
+
+def _is_augmented(path: Path) -> bool:
+    return bool(read_file_attrs(path).get(ATTR_AUGMENTED, False))
+
+
+def plan_jobs(in_root: str | os.PathLike, out_root: str | os.PathLike,
+              cfg: AugmentConfig) -> tuple[list[FileJob], int, int]:
+    """(jobs, inputs, skipped): the files with copies still to write."""
+    in_root, out_root = Path(in_root), Path(out_root)
+    files = [f for f in find_files(in_root) if not _is_augmented(f)]
+    jobs, skipped = [], 0
+    for f in files:
+        with h5py.File(f, "r") as h:
+            k = len(list_trials(h))
+        outs = {c: output_path(f, in_root, out_root, cfg, c) for c in range(cfg.n)}
+        todo = {c: p for c, p in outs.items() if cfg.overwrite or not is_complete(p, k)}
+        if todo:
+            rel = f.relative_to(in_root).as_posix() if in_root.is_dir() else f.name
+            jobs.append(FileJob(f, rel, todo))
+        elif outs:
+            skipped += 1
+    return jobs, len(files), skipped
+
+
+def augment_file(job: FileJob, cfg: AugmentConfig, backends: Backends) -> dict:
+    """Write every pending copy of one file; returns its counts."""
+    file_attrs = read_file_attrs(job.source)
+    named = list(iter_named_trials(job.source))
+    analyses = []
+    for name, trial in named:
+        traj_id = str(trial.attrs.get(ATTR_TRAJECTORY_ID, f"{job.relative}:{name}"))
+        analyses.append((traj_id, trial, analyse_trial(trial, backends, cfg)))
+    frames = 0
+    written = []
+    for copy, path in sorted(job.outputs.items()):
+        out = [augment_copy(trial, an, backends, cfg, traj_id, copy).trial for traj_id, trial, an in analyses]
+        frames += sum(t.num_steps for t in out)
+        attrs = {**file_attrs, ATTR_AUGMENTED: True, ATTR_COPY: int(copy), ATTR_SOURCE_FILE: job.relative}
+        written.append(write_trials(path, out, attrs))
+    return {"written": written, "trials": len(named), "frames": frames}
+
+
+# one set of backends per worker process, built by the pool initialiser
+_worker_state: dict = {}
+
+
+def _init_worker(cfg: AugmentConfig, one_thread: bool = True) -> None:
+    if one_thread:
+        import torch
+
+        torch.set_num_threads(1)  # one process per core; torch must not oversubscribe them
+    _worker_state["cfg"] = cfg
+    _worker_state["backends"] = make_backends(cfg)
+
+
+def _run_job(job: FileJob) -> dict:
+    return augment_file(job, _worker_state["cfg"], _worker_state["backends"])
+
+
+def augment_dataset(in_root: str | os.PathLike, out_root: str | os.PathLike, cfg: AugmentConfig,
+                    progress: bool = True) -> AugmentSummary:
+    """Augment every RoboSet file under ``in_root`` into ``out_root`` (see the module docstring)."""
+    from tqdm import tqdm
+
+    in_root, out_root = Path(in_root), Path(out_root)
+    if not in_root.exists():
+        raise FileNotFoundError(f"input folder does not exist: {in_root}")
+    start = time.perf_counter()
+    summary = AugmentSummary()
+    jobs, summary.inputs, summary.skipped = plan_jobs(in_root, out_root, cfg)
+    if cfg.n == 0 or not jobs:
+        summary.seconds = time.perf_counter() - start
+        return summary
+    workers = min(cfg.num_workers, len(jobs))
+    bar = tqdm(total=len(jobs), desc="augment", unit="file", disable=not progress)
+    pool = None
+    try:
+        if workers == 1:  # in this process: the caller's torch settings stay as they are
+            _init_worker(cfg, one_thread=False)
+            results = map(_run_job, jobs)
+        else:
+            # the platform's default start method (fork on Linux), as torch's DataLoader uses:
+            # "spawn" would re-run a calling script that has no __main__ guard in every worker
+            pool = mp.get_context().Pool(workers, initializer=_init_worker, initargs=(cfg,))
+            results = pool.imap_unordered(_run_job, jobs)
+        for r in results:
+            summary.written += r["written"]
+            summary.trials += r["trials"]
+            summary.frames += r["frames"]
+            elapsed = time.perf_counter() - start
+            bar.set_postfix(frames_per_s=f"{summary.frames / max(elapsed, 1e-9):.1f}")
+            bar.update(1)
+        if pool is not None:
+            pool.close()
+            pool.join()
+            pool = None
+    finally:
+        bar.close()
+        if pool is not None:  # an error: stop the workers
+            pool.terminate()
+    summary.seconds = time.perf_counter() - start
+    return summary
