@@ -55,6 +55,7 @@ trainer:
 training_data:
   kind: roboset
   val_fraction: 0.1
+  cache_dir: data/cache       # norm_stats.json + instruction embeddings, beside (not inside) the data
 
 # Training runs (the DVC train stages): a policy of `policies` plus overrides.
 runs:

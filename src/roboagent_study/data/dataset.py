@@ -86,6 +86,8 @@ class DatasetConfig:
             frames of a sample from the file instead (data larger than memory).
         stats_filename: name of the normalisation statistics file in the data folder.
         embeddings_filename: name of the instruction-embedding cache in the data folder.
+        cache_dir: folder for those two files instead of the data folder (set it when the data
+            folder is a pipeline output that later stages must not modify).
     """
 
     chunk_size: int = 20
@@ -101,6 +103,7 @@ class DatasetConfig:
     preload_images: bool = True
     stats_filename: str = STATS_FILENAME
     embeddings_filename: str = "instruction_embeddings.json"
+    cache_dir: str | None = None
 
     def __post_init__(self) -> None:
         if self.chunk_size < 1:
@@ -273,6 +276,14 @@ class _Record:
     actions: np.ndarray       # (L, 8) raw, usable steps only
     qpos: np.ndarray          # (L, 7) raw
     data: TrialData | None    # in-memory source, else None
+
+
+def _cache_file(root: Path | None, cfg: DatasetConfig, name: str) -> Path | None:
+    """Where a derived file (stats, embedding cache) lives: ``cfg.cache_dir`` or the data folder."""
+    if cfg.cache_dir is not None:
+        Path(cfg.cache_dir).mkdir(parents=True, exist_ok=True)
+        return Path(cfg.cache_dir) / name
+    return None if root is None else root / name
 
 
 def default_instruction(task: str) -> str:
@@ -478,7 +489,7 @@ class RoboSetDataset(Dataset):
         if embed_fn is None:
             from roboagent_study.data.language import InstructionEncoder
 
-            cache = None if root is None else root / cfg.embeddings_filename
+            cache = _cache_file(root, cfg, cfg.embeddings_filename)
             embed_fn = InstructionEncoder(cache).encode_many
         vecs = (np.asarray(embed_fn(sentences), dtype=np.float32) if sentences
                 else np.zeros((0, LANG_DIM), np.float32))
@@ -522,7 +533,7 @@ class RoboSetDataset(Dataset):
         if stats_path is not None:
             path = Path(stats_path)
         else:
-            path = None if root is None else root / cfg.stats_filename
+            path = _cache_file(root, cfg, cfg.stats_filename)
         fp = _fingerprint(train, cfg)
         if path is not None and path.is_file():
             try:
