@@ -3,6 +3,7 @@
 import os
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import pandas as pd
@@ -24,15 +25,17 @@ def _copy_repo(dst: Path) -> None:
 
 @pytest.fixture(scope="module")
 def smoke_run(tmp_path_factory):
-    if shutil.which("dvc") is None:
-        pytest.skip("dvc is not installed")
+    pytest.importorskip("dvc")
     root = tmp_path_factory.mktemp("smoke_repo")
     _copy_repo(root)
     params = root / "params.yaml"
     params.write_text(params.read_text().replace("\nscale: default", "\nscale: smoke", 1))
-    env = {**os.environ, "HF_HUB_OFFLINE": "1", "MUJOCO_GL": "egl"}
+    # the stages call `roboagent-study`: put this interpreter's scripts folder on PATH
+    path = os.pathsep.join([os.path.dirname(sys.executable), os.environ.get("PATH", "")])
+    env = {**os.environ, "HF_HUB_OFFLINE": "1", "MUJOCO_GL": "egl", "PATH": path}
     subprocess.run(["git", "init", "-q"], cwd=root, check=True)
-    proc = subprocess.run(["dvc", "repro"], cwd=root, env=env, capture_output=True, text=True, timeout=900)
+    proc = subprocess.run([sys.executable, "-m", "dvc", "repro"], cwd=root, env=env, capture_output=True,
+                          text=True, timeout=900)
     assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-4000:]
     return root
 
