@@ -63,7 +63,7 @@ runs:
 
 # Rollouts (evaluation/config.py: EvalConfig documents each field).
 evaluation:
-  levels: [L1]
+  levels: [L1, L2, L3, L4]   # L3: the held-out tasks, L4: the unseen kitchen's 3 tasks
   episodes: 10                # paper: 10 trials per task
   workers: 0                  # 0 = all cores
   videos_per_level: 2
@@ -80,6 +80,7 @@ profiles:
                n_heads: 2, n_encoder_layers: 1, n_decoder_layers: 1, n_vae_encoder_layers: 1}
     trainer: {max_steps: 10, time_budget_min: 2, warmup_steps: 0}
     evaluation:
+      levels: [L1]
       episodes: 1
       tasks: [slide_open_drawer_l2r, pick_butter_drawer, flap_open_oven]
       videos_per_level: 1
