@@ -17,7 +17,8 @@ stages:
       - scale
       - seed
       - collect
-      - profiles
+      - profiles.smoke.collect
+      - profiles.paper.collect
     outs:
       - data/roboset_sim
 
@@ -50,7 +51,10 @@ stages:
       - trainer
       - training_data
       - runs.mt_act
-      - profiles
+      - profiles.smoke.policies
+      - profiles.smoke.trainer
+      - profiles.paper.policies
+      - profiles.paper.trainer
     outs:
       - runs/mt_act
       - results/training/mt_act_metrics.csv:
@@ -67,7 +71,7 @@ stages:
     params:
       - scale
       - evaluation
-      - profiles
+      - profiles.smoke.evaluation
     outs:
       - results/evaluation/mt_act/episodes.csv:
           cache: false
