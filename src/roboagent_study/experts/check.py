@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..sim.levels import check_level, sample_episode
-from ..sim.tasks import ACTIVITIES, TASKS, get_task
+from ..sim.tasks import ACTIVITIES, TASKS, get_task, record_start
 from ..sim.world import KitchenWorld
 from . import make_expert
 
@@ -74,9 +74,8 @@ def activity_episode(activity: str, seed: int, level: str = "L1", world: Kitchen
     done = 0
     for i, name in enumerate(names):
         task = get_task(name)
-        if i:
-            world.forward()
-            state = {"start_z": {o: float(world.obj_pos(o)[2]) for o in world.placed}, "step": 0}
+        if i:   # the next task starts where this one left the kitchen
+            state = record_start(world, {"step": 0})
         ok, _ = run_task(world, task, state, rng, task.horizon + EXPERT_SLACK)
         if not ok:
             break

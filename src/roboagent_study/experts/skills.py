@@ -10,10 +10,9 @@ from typing import Iterator
 
 import numpy as np
 
-from ..sim.kitchen import DRAWER_HALF, FINGERTIP_DEPTH, GRASPS, OVEN_HALF, WIPE_HALF
+from ..sim.kitchen import FINGERTIP_DEPTH, GRASPS, OVEN_HALF, WIPE_HALF
 from ..sim.tasks import (BOWL_IN_OVEN_X, OVEN_FRONT, free_table_spot, TOAST_IN_OVEN_X, inside_oven_xy, OVEN_TOP_Z, OVEN_TRAY_Z, Task, container_rim, drawer_exposed_spot,
-                         oven_frame, oven_point, table_spot)
-from ..sim.world import quat_yaw
+                         oven_frame, oven_point)
 from .base import ExpertContext, Grip, Hold, Move, Path
 
 CLOSED, OPEN = 1.0, 0.0
@@ -242,7 +241,6 @@ def slide_in(ctx: ExpertContext, obj: str = "bowl") -> Iterator:
     ee_front, yaw = carry_pose(ctx, obj, front + UP * 0.03, obj_yaw)
     yield from transit(ctx, ee_front, yaw, CLOSED, pitch, speed=0.18)     # in front of the opening
     ee_in, _ = carry_pose(ctx, obj, inside + UP * 0.012, obj_yaw)
-    ee_in = ee_in - (_rot(np.zeros(3), 0))
     yield Move(ee_in, yaw, CLOSED, 0.12, pitch)                           # slide it in
     yield Move(ee_in - UP * 0.012, yaw, CLOSED, 0.06, pitch)              # set it on the tray
     yield Grip(OPEN, 2)                                                   # release

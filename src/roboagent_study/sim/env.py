@@ -16,7 +16,7 @@ from gymnasium import spaces
 from ..constants import ACTION_DIM, ARM_DOF, CAMERAS, DEPTH_KEYS, QP_ARM, QP_EE, RGB_KEYS
 from .levels import check_level, sample_episode
 from .render import MultiCamRenderer
-from .tasks import Task, get_task
+from .tasks import Task, get_task, record_start
 from .world import SUBSTEPS, KitchenWorld
 
 #: Default image size (height, width): RoboSet's 240x424 aspect (1.78), small enough for CPU
@@ -100,11 +100,7 @@ class RoboPenKitchenEnv(gym.Env):
         """Continue the episode with another task (the next of an activity); returns its instruction."""
         task = get_task(name)
         self.task = task
-        self.world.forward()
-        self.state = {"start_z": {o: float(self.world.obj_pos(o)[2]) for o in self.world.placed},
-                      "scene": self.state.get("scene"), "level": self.level, "step": 0}
-        if task.update is not None:
-            self.state["wiped_at"] = [None] * 12
+        self.state = record_start(self.world, {"scene": self.state.get("scene"), "level": self.level, "step": 0})
         return task.instruction
 
     def step(self, action):

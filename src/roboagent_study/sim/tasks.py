@@ -23,9 +23,9 @@ from typing import Callable
 
 import numpy as np
 
-from .kitchen import DRAWER_HALF, DRAWER_TRAVEL, FINGERTIP_DEPTH, GRASPS, OVEN_DOOR_OPEN, OVEN_HALF, \
-    TOASTER_TRAVEL, WIPE_HALF
-from .world import KitchenWorld, quat_yaw
+from .kitchen import DRAWER_HALF, DRAWER_TRAVEL, GRASPS, OVEN_DOOR_OPEN, OVEN_HALF, \
+    WIPE_HALF
+from .world import KitchenWorld
 
 SKILLS = ("Slide-Open", "Slide-Close", "Flap-Open", "Flap-Close", "Cap", "Uncap", "Pick", "Place",
           "Wipe", "Plunge", "Slide-in", "Slide-out")
@@ -358,15 +358,10 @@ def wiped(direction: int):
     return ok
 
 
-def all_of(*preds):
-    def ok(world, state):
-        return all(p(world, state) for p in preds)
-    return ok
-
-
 # --------------------------------------------------------------------------------------
 # initial-state samplers (activity start states and their variations)
-def _record_start(world, state):
+def record_start(world, state: dict) -> dict:
+    """``state`` with the height every placed object starts at (what Pick measures lift from)."""
     world.forward()
     state["start_z"] = {o: float(world.obj_pos(o)[2]) for o in world.placed}
     return state
@@ -406,7 +401,7 @@ def drawer_setup(q0: float | str, context=(), butter=False, direction=None, bowl
             # The butter lies at the end of the drawer that will be pulled out.
             world.place("butter", _drawer_item_spot(world, state["direction"], rng, jitter), np.pi / 2)
         _context(world, rng, jitter, *context, bowl_at=bowl_at)
-        return _record_start(world, state)
+        return record_start(world, state)
     return setup
 
 
@@ -423,11 +418,10 @@ def drawer_item_setup(obj: str, held: bool):
         set_drawer(world, q)
         world.forward()
         world.place(obj, drawer_exposed_spot(world, q, rng, jitter), np.pi / 2 + _u(rng, jitter, 0.2))
-        state = {}
-        _record_start(world, state)
+        state = record_start(world, {})
         if held:
             grasp_start(world, obj, rng, jitter)
-        return _record_start(world, state) if not held else state
+        return state
     return setup
 
 
@@ -445,7 +439,7 @@ def oven_setup(angle: float | str, bowl: str | None = None, towel_on_top=False, 
         if bowl_on_top:
             world.place("bowl", oven_point(world, 0.02 + _u(rng, jitter, 0.01), _u(rng, jitter, 0.03), OVEN_TOP_Z),
                         np.pi + _u(rng, jitter, 0.3))
-        return _record_start(world, {})
+        return record_start(world, {})
     return setup
 
 
@@ -458,7 +452,7 @@ def bowl_setup(where: str, held: bool, oven_open=True, drawer_open=False):
             _bowl_on_table(world, rng, jitter)
         else:
             _bowl_in_oven(world, rng, jitter)
-        state = _record_start(world, {})
+        state = record_start(world, {})
         if held:
             grasp_start(world, "bowl", rng, jitter, lift=0.10 if where == "table" else 0.015)
         return state
@@ -490,7 +484,7 @@ def tea_setup(jar_lid_on=True, mug_lid_on=False, teabag="jar", lid_on_table=None
     def setup(world, rng, jitter):
         _jar_and_mug(world, rng, jitter, jar_lid_on, mug_lid_on, teabag, lid_on_table)
         _context(world, rng, jitter, *context, bowl_at=(0.55, -0.02))
-        state = _record_start(world, {})
+        state = record_start(world, {})
         if held:
             grasp_start(world, held, rng, jitter, lift=0.10)
         return state
@@ -506,7 +500,7 @@ def cleaning_setup(held=None):
         set_door(world, OVEN_DOOR_OPEN - abs(_u(rng, jitter, 0.1)))
         world.place("towel", oven_point(world, -0.07 + _u(rng, jitter, 0.015), _u(rng, jitter, 0.04), OVEN_TOP_Z),
                     np.pi / 2 + _u(rng, jitter, 0.3))
-        state = _record_start(world, {})
+        state = record_start(world, {})
         if held:
             grasp_start(world, held, rng, jitter, lift=0.10)
         return state
@@ -517,7 +511,7 @@ def wipe_setup(direction: int):
     def setup(world, rng, jitter):
         world.place("towel", oven_point(world, -0.07 + _u(rng, jitter, 0.015), _u(rng, jitter, 0.04), OVEN_TOP_Z),
                     np.pi / 2 + _u(rng, jitter, 0.3))
-        state = _record_start(world, {"wiped_at": [None] * WIPE_BINS})
+        state = record_start(world, {"wiped_at": [None] * WIPE_BINS})
         grasp_start(world, "towel", rng, jitter)
         return state
     return setup
@@ -525,7 +519,7 @@ def wipe_setup(direction: int):
 
 def toaster_setup(world, rng, jitter):
     world.set_joint("toaster_plunger", 0.0)
-    return _record_start(world, {})
+    return record_start(world, {})
 
 
 def table_object_setup(obj: str, held=False, center=(0.42, 0.0), drawer_open=False, oven_open=False):
@@ -536,7 +530,7 @@ def table_object_setup(obj: str, held=False, center=(0.42, 0.0), drawer_open=Fal
             set_door(world, OVEN_DOOR_OPEN - abs(_u(rng, jitter, 0.1)))
         yaw = _u(rng, jitter, 0.6) + (0.0 if GRASPS.get(obj, (0, 0.0))[1] else float(rng.choice([0, np.pi / 2])))
         world.place(obj, table_spot(world, rng, jitter, center, (0.03, 0.05)), yaw)
-        state = _record_start(world, {})
+        state = record_start(world, {})
         if held:
             grasp_start(world, obj, rng, jitter, lift=0.10)
         return state

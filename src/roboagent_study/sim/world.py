@@ -206,10 +206,6 @@ class KitchenWorld:
         b = self._obj_body[obj]
         return np.concatenate([b2[b1 == b], b1[b2 == b]])
 
-    def touching(self, obj: str, other_prefix: str) -> bool:
-        """Whether any geom of ``obj`` touches a body whose name starts with ``other_prefix``."""
-        return any(self.model.body(int(o)).name.startswith(other_prefix) for o in set(self._touching_bodies(obj)))
-
     def touching_geom(self, obj: str, geom_name: str) -> bool:
         """Whether any geom of ``obj`` touches the named geom (e.g. the table top)."""
         g1, g2, b1, b2 = self._contact_bodies()
