@@ -223,11 +223,43 @@ stages:
         - results/evaluation/${key}/summary.json:
             cache: false
 
+  search:
+    foreach: ${searches}
+    do:
+      cmd: roboagent-study search --from-params ${key} --run-root runs/search_${key} --out results/search
+      deps:
+        - data/roboset_sim
+        - src/roboagent_study/data/dataset.py
+        - src/roboagent_study/policies
+        - src/roboagent_study/training
+      params:
+        - scale
+        - searches.${key}
+        - runs.${item.run}
+        - policies
+        - trainer
+        - training_data
+        - task_sets
+        - profiles.smoke.searches
+        - profiles.smoke.policies
+        - profiles.smoke.trainer
+        - profiles.smoke.training_data
+        - profiles.smoke.task_sets
+        - profiles.paper.policies
+        - profiles.paper.trainer
+      outs:
+        - runs/search_${key}
+        - results/search/${key}.csv:
+            cache: false
+        - results/search/${key}.json:
+            cache: false
+
   report:
     cmd: roboagent-study notebook 05_report
     deps:
       - results/evaluation
       - results/training
+      - results/search
       - results/augmentation/metrics.json
       - results/dataset
       - notebooks/05_report.py

@@ -160,29 +160,29 @@ runs:
   rt1: {policy: rt1, data: {augmented_copies: 0}, trainer: {time_budget_min: 6}}
   bet: {policy: bet, data: {augmented_copies: 0}, trainer: {time_budget_min: 6}}
   # ablations, on the 8 ablation tasks at one short budget (abl_base: chunk 20, FiLM, 2 copies)
-  abl_base: {policy: mt_act, data: {tasks: $ablation}, trainer: {time_budget_min: 4}}
-  abl_film_off: {policy: mt_act, params: {film: false}, data: {tasks: $ablation}, trainer: {time_budget_min: 4}}
-  abl_chunk10: {policy: mt_act, params: {chunk_size: 10}, data: {tasks: $ablation}, trainer: {time_budget_min: 4}}
-  abl_chunk40: {policy: mt_act, params: {chunk_size: 40}, data: {tasks: $ablation}, trainer: {time_budget_min: 4}}
-  abl_aug0: {policy: mt_act, data: {tasks: $ablation, augmented_copies: 0}, trainer: {time_budget_min: 4}}
-  abl_aug1: {policy: mt_act, data: {tasks: $ablation, augmented_copies: 1}, trainer: {time_budget_min: 4}}
+  abl_base: {policy: mt_act, data: {tasks: $ablation}, trainer: {time_budget_min: 3, num_threads: 2}}
+  abl_film_off: {policy: mt_act, params: {film: false}, data: {tasks: $ablation}, trainer: {time_budget_min: 3, num_threads: 2}}
+  abl_chunk10: {policy: mt_act, params: {chunk_size: 10}, data: {tasks: $ablation}, trainer: {time_budget_min: 3, num_threads: 2}}
+  abl_chunk40: {policy: mt_act, params: {chunk_size: 40}, data: {tasks: $ablation}, trainer: {time_budget_min: 3, num_threads: 2}}
+  abl_aug0: {policy: mt_act, data: {tasks: $ablation, augmented_copies: 0}, trainer: {time_budget_min: 3, num_threads: 2}}
+  abl_aug1: {policy: mt_act, data: {tasks: $ablation, augmented_copies: 1}, trainer: {time_budget_min: 3, num_threads: 2}}
   # success against data size (no augmentation; abl_aug0 is the whole data)
   abl_frac25: {policy: mt_act, data: {tasks: $ablation, augmented_copies: 0, trajectory_fraction: 0.25},
-               trainer: {time_budget_min: 4}}
+               trainer: {time_budget_min: 3, num_threads: 2}}
   abl_frac50: {policy: mt_act, data: {tasks: $ablation, augmented_copies: 0, trajectory_fraction: 0.5},
-               trainer: {time_budget_min: 4}}
+               trainer: {time_budget_min: 3, num_threads: 2}}
   # single vs multi-task on Heat Soup: one single-task ACT per task, one policy for the activity
-  sta_flap_open_oven: {policy: single_task_act, data: {tasks: [flap_open_oven]}, trainer: {time_budget_min: 2}}
-  sta_pick_bowl_table: {policy: single_task_act, data: {tasks: [pick_bowl_table]}, trainer: {time_budget_min: 2}}
-  sta_slide_in_bowl: {policy: single_task_act, data: {tasks: [slide_in_bowl]}, trainer: {time_budget_min: 2}}
-  sta_flap_close_oven: {policy: single_task_act, data: {tasks: [flap_close_oven]}, trainer: {time_budget_min: 2}}
-  heat_soup_multi: {policy: mt_act, data: {tasks: $heat_soup}, trainer: {time_budget_min: 4}}
+  sta_flap_open_oven: {policy: single_task_act, data: {tasks: [flap_open_oven]}, trainer: {time_budget_min: 1.5, num_threads: 2}}
+  sta_pick_bowl_table: {policy: single_task_act, data: {tasks: [pick_bowl_table]}, trainer: {time_budget_min: 1.5, num_threads: 2}}
+  sta_slide_in_bowl: {policy: single_task_act, data: {tasks: [slide_in_bowl]}, trainer: {time_budget_min: 1.5, num_threads: 2}}
+  sta_flap_close_oven: {policy: single_task_act, data: {tasks: [flap_close_oven]}, trainer: {time_budget_min: 1.5, num_threads: 2}}
+  heat_soup_multi: {policy: mt_act, data: {tasks: $heat_soup}, trainer: {time_budget_min: 3, num_threads: 2}}
 
 # Runs on the plasticity task's data (DVC stage train_plasticity@<run>).
 plasticity_runs:
   # a single-task policy on the augmented new-task data only
   sta_place_toast_oven: {policy: single_task_act, data: {dirs: [data/plasticity, data/plasticity_aug]},
-                         trainer: {time_budget_min: 2}}
+                         trainer: {time_budget_min: 1.5, num_threads: 2}}
 
 # Runs that start from another run's weights and normalisation (DVC stage finetune@<run>).
 finetune_runs:
@@ -192,12 +192,24 @@ finetune_runs:
     init_from: mt_act
     data: {dirs: [data/roboset_sim, data/augmented, data/plasticity, data/plasticity_aug],
            trajectory_fraction: 0.1, task_fractions: {place_toast_oven: 1.0}}
-    trainer: {time_budget_min: 4, warmup_steps: 0, lr: 5.0e-5}
+    trainer: {time_budget_min: 3, num_threads: 2, warmup_steps: 0, lr: 5.0e-5}
 
 # The new task's demonstrations (collect + augment, as for the main data).
 plasticity:
   collect: {out: data/plasticity, tasks: [place_toast_oven], demos_per_task: 33}   # x1.5 for Place: 50 demos
   augment: {out: data/plasticity_aug, n: 4, fraction: 1.0}   # every new-task demonstration: 50 + 200
+
+# Hyper-parameter searches by validation loss, as the paper chose RT-1's and BeT's (DVC stage
+# search@<name>, training/search.py): the paper's grid (action size 64 / 256 / 512 x learning rate
+# 1e-3 / 1e-4 x weight decay 1e-2 / 1e-3 / 1e-4, 18 points) over the run's own config, every point
+# trained the same fixed number of steps (steps, not minutes: the ranking does not depend on the
+# machine's load) on the ablation tasks' demonstrations. The study's runs keep the paper's choice;
+# the report puts what the search chose beside it (results/search/<name>.json).
+searches:
+  rt1: {run: rt1, grid: paper, data: {dirs: [data/roboset_sim], tasks: $ablation},
+        trainer: {max_steps: 60, time_budget_min: null, warmup_steps: 0, num_threads: 2}}
+  bet: {run: bet, grid: paper, data: {dirs: [data/roboset_sim], tasks: $ablation},
+        trainer: {max_steps: 60, time_budget_min: null, warmup_steps: 0, num_threads: 2}}
 
 # Rollouts (evaluation/config.py: EvalConfig documents each field).
 evaluation:
@@ -221,7 +233,7 @@ evals:
   mt_act_12min: {run: mt_act, checkpoint: snapshot_12min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
   mt_act_robustness: {run: mt_act, levels: [L1], tasks: $heat_soup, episodes: 5,
                       conditions: [none, blocked_1, blocked_2, blocked_3, perturbed], videos_per_level: 1}
-  mt_act_activities: {run: mt_act, levels: [L1], tasks: [], activities: all, videos_per_level: 1}
+  mt_act_activities: {run: mt_act, levels: [L1], tasks: [], activities: all, episodes: 5, videos_per_level: 1}
   abl_base: {run: abl_base, levels: [L1, L2, L3], tasks: [$ablation, "@L3"], episodes: 5, videos_per_level: 0}
   abl_film_off: {run: abl_film_off, levels: [L1, L2, L3], tasks: [$ablation, "@L3"], episodes: 5, videos_per_level: 0}
   abl_chunk10: {run: abl_chunk10, levels: [L1, L2, L3], tasks: [$ablation, "@L3"], episodes: 5, videos_per_level: 0}
@@ -237,7 +249,7 @@ evals:
   heat_soup_multi: {run: heat_soup_multi, levels: [L1], tasks: $heat_soup, videos_per_level: 0}
   plastic_new_task: {run: mt_act_plastic, levels: [L1, L2, L3], tasks: [place_toast_oven], videos_per_level: 1}
   plastic_single: {run: sta_place_toast_oven, levels: [L1, L2, L3], tasks: [place_toast_oven], videos_per_level: 0}
-  plastic_activities: {run: mt_act_plastic, levels: [L1], tasks: [], activities: all, videos_per_level: 0}
+  plastic_activities: {run: mt_act_plastic, levels: [L1], tasks: [], activities: all, episodes: 5, videos_per_level: 0}
 
 # The figures, tables and REPORT.md (notebooks/05_report.py): which evaluation plays which role.
 report:
@@ -256,6 +268,7 @@ report:
   hyperparameter_runs: [mt_act, rt1]
   training_time: {5: mt_act_5min, 12: mt_act_12min, 25: mt_act}     # minutes -> eval (L1)
   data_size: {0.25: abl_frac25, 0.5: abl_frac50, 1.0: abl_aug0}      # trajectory fraction -> eval (L1)
+  time_budget_min: 180        # the issue's budget for the whole default study on 2 cores
 
 profiles:
   smoke:
@@ -276,6 +289,10 @@ profiles:
     training_data: {val_fraction: 0.2}
     runs:
       mt_act: {trainer: {snapshot_minutes: [1.0e-6, 2.0e-6]}}   # due at once: the snapshot evals run too
+    report: {time_budget_min: 10}
+    searches:                 # two points each: the smoke run checks the plumbing
+      rt1: {grid: {policy.n_bins: [16, 32]}, trainer: {max_steps: 2}}
+      bet: {grid: {policy.n_clusters: [4, 8]}, trainer: {max_steps: 2}}
     evals:                    # one episode each (the specs' own counts are for the real scales)
       mt_act_robustness: {episodes: 1}
       abl_base: {episodes: 1}
@@ -310,6 +327,7 @@ profiles:
       videos_per_level: 1
   default: {}
   paper:
+    report: {time_budget_min: null}   # a GPU's budget is the user's
     augment: {n: 4}           # the paper's plasticity data: 4 augmentations per frame
     policies:
       mt_act: {image_hw: [240, 424], backbone_widths: [64, 128, 256, 512], dim_model: 512,

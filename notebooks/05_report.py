@@ -31,12 +31,22 @@ paper = paper_numbers()
 rows = study.load_rows(out / "evaluation")
 tables = study.study_tables(rows, config, paper)
 training = study.training_times(out / "training")
-collect_summary = Path(params["collect"]["out"]) / "collect_summary.json"
-augment_metrics = Path(params["augment"]["results"]) / "metrics.json"
+tables["search"] = study.search_table(out / "search")
+
+
+def read_json(path):
+    path = Path(path)
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+plasticity = params.get("plasticity") or {}
 tables["run_times"] = study.stage_times(
     training, study.load_eval_timings(out / "evaluation"),
-    json.loads(augment_metrics.read_text()) if augment_metrics.is_file() else None,
-    json.loads(collect_summary.read_text()) if collect_summary.is_file() else None)
+    read_json(Path(params["augment"]["results"]) / "metrics.json"),
+    read_json(Path(params["collect"]["out"]) / "collect_summary.json"),
+    extra=[*study.plasticity_times(read_json(Path(plasticity["collect"]["out"]) / "collect_summary.json"),
+                                   read_json(Path(plasticity["augment"]["out"]) / "augment_log.json")),
+           *study.search_times(tables["search"])])
 tables["training_times"] = training
 tables["hyperparameters"] = study.hyperparameter_table(params, config.hyperparameter_runs, paper["hyperparameters"],
                                                        training)

@@ -114,3 +114,16 @@ def test_report_lists_every_claim_and_figures_are_images(smoke_run):
         with Image.open(f) as im:
             im.verify()
     assert list((smoke_run / "results" / "tables").glob("*.csv"))
+
+
+def test_searches_record_their_choice_and_the_report_shows_it(smoke_run):
+    import json
+
+    params = _params(smoke_run)
+    for name in params["searches"]:
+        summary = json.loads((smoke_run / "results" / "search" / f"{name}.json").read_text())
+        rows = pd.read_csv(smoke_run / "results" / "search" / f"{name}.csv")
+        assert len(rows) == summary["points"] == 2 and rows["val_loss"].notna().all(), name
+        assert summary["best_val_loss"] == rows["val_loss"].min()
+    report = (smoke_run / "results" / "REPORT.md").read_text()
+    assert "### Hyper-parameter searches" in report and "budget of 10 min" in report

@@ -1,5 +1,6 @@
 """Claim verdicts and REPORT.md (analysis.report) on hand-made episode rows."""
 
+import dataclasses
 import math
 
 import pandas as pd
@@ -227,3 +228,28 @@ def test_report_lists_every_claim_with_rule_numbers_and_run_times(paper_like, tm
     assert {"l4", "film", "chunk_size", "aug_relative_gain", "robustness"} <= set(beside["claim"])
     claims = report.claims_table(list(verdicts.values()))
     assert list(claims["claim"]) == CLAIM_IDS
+
+
+def test_report_shows_the_hyper_parameter_searches_only_when_there_are_some(paper_like):
+    tables, verdicts = paper_like
+    search = pd.DataFrame([{"search": "rt1", "policy": "rt1", "grid": "n_bins: 64/256", "points": 2,
+                            "steps_per_point": 50, "best": "n_bins=64", "best_val_loss": 2.0, "used": "n_bins=256",
+                            "used_val_loss": 3.0, "used_is_best": False, "wall_s": 22.5}])
+    with_search = report.render_report({**tables, "search": search}, list(verdicts.values()), CONFIG, "default")
+    assert "### Hyper-parameter searches" in with_search and "| n_bins=64 " in with_search
+    without = report.render_report(tables, list(verdicts.values()), CONFIG, "default")
+    assert "Hyper-parameter searches" not in without
+
+
+def test_report_holds_the_stage_times_against_the_budget(paper_like):
+    tables, verdicts = paper_like
+    times = study.stage_times(pd.DataFrame([{"run": "mt_act", "steps": 10, "epochs": 1, "wall_s": 5400.0,
+                                             "best_val_loss": 0.1}]), {"mt_act": {"elapsed_s": 1800.0}})
+    tables = {**tables, "run_times": times}
+    within = report.render_report(tables, list(verdicts.values()), dataclasses.replace(CONFIG, time_budget_min=180), "default")
+    assert "add up to 120 min against this scale's budget of 180 min for the whole study: **within**" in within
+    over = report.render_report(tables, list(verdicts.values()), dataclasses.replace(CONFIG, time_budget_min=100), "default")
+    assert "**over, by 20 min**" in over
+    assert "budget of" not in report.render_report(tables, list(verdicts.values()), CONFIG, "default")
+    with pytest.raises(ValueError, match="time_budget_min must be a positive number of minutes or null, got -1"):
+        study.ReportConfig(time_budget_min=-1)

@@ -270,3 +270,37 @@ def test_figures_redraw_from_saved_csv(tables, tmp_path):
         _assert_png(_png(fn(pd.read_csv(path)), tmp_path / f"{name}.png"), (".png",))
     fig = study_figs.fig_l1_comparison(tables["main_by_level"])
     assert [t.get_text() for t in fig.axes[0].get_xticklabels()] == ["MT-ACT", "VIL"]
+
+
+def _write_search(root, name="rt1"):
+    import json
+    root.mkdir(parents=True, exist_ok=True)
+    pd.DataFrame([{"policy.n_bins": 64, "trainer.lr": 1e-3, "val_loss": 2.0, "run": "00", "wall_s": 10.0},
+                  {"policy.n_bins": 256, "trainer.lr": 1e-3, "val_loss": 3.0, "run": "01", "wall_s": 12.5}]
+                 ).to_csv(root / f"{name}.csv", index=False)
+    (root / f"{name}.json").write_text(json.dumps({
+        "search": name, "policy": "rt1", "grid": {"policy.n_bins": [64, 256], "trainer.lr": [1e-3]}, "points": 2,
+        "best": {"policy.n_bins": 64, "trainer.lr": 1e-3}, "best_val_loss": 2.0,
+        "used": {"policy.n_bins": 256, "trainer.lr": 1e-3}, "used_val_loss": 3.0, "used_is_best": False,
+        "trainer": {"max_steps": 50}}))
+
+
+def test_search_table_reads_what_the_search_chose_and_times_it(tmp_path):
+    _write_search(tmp_path / "search")
+    table = study.search_table(tmp_path / "search")
+    row = table.iloc[0]
+    assert (row["best"], row["used"], bool(row["used_is_best"])) == ("n_bins=64, lr=0.001", "n_bins=256, lr=0.001", False)
+    assert row["grid"] == "n_bins: 64/256; lr: 0.001" and row["steps_per_point"] == 50
+    assert study.search_times(table) == [{"stage": "search", "name": "rt1", "seconds": 22.5, "note": "2 runs"}]
+    assert study.search_table(tmp_path / "missing").empty
+
+
+def test_stage_times_count_the_plasticity_data_and_extra_stages():
+    extra = study.plasticity_times({"wall_s_now": 30.0, "units_written_now": 10},
+                                   [{"seconds": 80.0, "frames": 100}, {"seconds": 20.0, "frames": 50}])
+    assert [(r["stage"], r["seconds"]) for r in extra] == [("collect", 30.0), ("augment", 100.0)]
+    assert extra[1]["note"] == "150 augmented frames"
+    empty_training = pd.DataFrame(columns=["run", "steps", "epochs", "wall_s", "best_val_loss"])
+    t = study.stage_times(empty_training, {}, extra=extra)
+    assert list(t["stage"]) == ["collect", "augment", "total"] and t["seconds"].iloc[-1] == 130.0
+    assert study.plasticity_times(None, None) == []

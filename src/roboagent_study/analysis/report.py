@@ -782,6 +782,17 @@ def _run_times_md(table: pd.DataFrame) -> pd.DataFrame:
                         hours=table["seconds"].map(lambda s: f"{s / 3600:.2f}"))
 
 
+def _budget_lines(table: pd.DataFrame | None, budget_min: float | None) -> list[str]:
+    """A sentence holding the sum of the measured stages against the scale's time budget."""
+    if table is None or table.empty or budget_min is None:
+        return []
+    total_min = float(table["seconds"].iloc[-1]) / 60
+    verdict = "within" if total_min <= budget_min else f"over, by {total_min - budget_min:.0f} min"
+    return [(f"The measured stages add up to {total_min:.0f} min against this scale's budget of "
+             f"{budget_min:.0f} min for the whole study: **{verdict}**. The sum leaves out what no stage "
+             "records (process start-up, DVC's hashing and the stages whose time is not logged)."), ""]
+
+
 def render_report(tables: Mapping[str, pd.DataFrame], verdicts: Sequence[Verdict], cfg: ReportConfig, scale: str,
                   figures: Mapping[str, str] | None = None, generated: str | None = None,
                   package_versions: Mapping[str, str] | None = None) -> str:
@@ -825,11 +836,19 @@ def render_report(tables: Mapping[str, pd.DataFrame], verdicts: Sequence[Verdict
         paper_rows = hp[(hp["paper"] != "") | (hp["ours"] == "not configured")] if len(hp) else hp
         L += ["### Hyper-parameters (the paper's tables beside ours as used)", "",
               "Only the paper's rows; every other setting is in `tables/hyperparameters.csv`.", "", _md(paper_rows)]
+    search = tables.get("search")
+    if search is not None and len(search):
+        L += ["### Hyper-parameter searches (by validation loss, as the paper chose RT-1's and BeT's)", "",
+              ("Each grid point is trained the same short fixed number of steps on the same data; `best` has the "
+               "lowest validation loss, `used` is what the study's run trains with. Validation losses of "
+               "different action sizes are not on one scale (a cross-entropy over more bins starts higher); "
+               "the paper compared them all the same."), "", _md(search)]
     if figures:
         L += ["## Figures", ""]
         for name, path in figures.items():
             L += [f"### {name}", "", f"![{name}]({path})", ""]
     L += ["## Run time per stage", "", _md(_run_times_md(tables.get("run_times"))),
+          *_budget_lines(tables.get("run_times"), cfg.time_budget_min),
           "## Deviations from the paper", "",
           ("- Held-out (L3) tasks belong to no activity here, so an activity's L3 success averages the held-out "
            "tasks of the skills the activity uses."),

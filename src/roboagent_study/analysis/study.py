@@ -89,6 +89,8 @@ class ReportConfig:
         (beyond the paper).
     roles: role -> eval for the claims' named methods (default ``DEFAULT_ROLES``: each role is
         the eval of the same name); a role whose eval is absent makes its checks "not evaluated".
+    time_budget_min: the whole study's time budget at this scale (minutes), which the report
+        holds the sum of the measured stages against; None: no budget.
     """
 
     out: str = "results"
@@ -102,8 +104,14 @@ class ReportConfig:
     training_time: dict[str, str] = field(default_factory=dict)
     data_size: dict[str, str] = field(default_factory=dict)
     roles: dict[str, str] = field(default_factory=lambda: dict(DEFAULT_ROLES))
+    time_budget_min: float | None = None
 
     def __post_init__(self) -> None:
+        if self.time_budget_min is not None and (isinstance(self.time_budget_min, bool)
+                                                 or not isinstance(self.time_budget_min, (int, float))
+                                                 or self.time_budget_min <= 0):
+            raise ValueError(f"report.time_budget_min must be a positive number of minutes or null, "
+                             f"got {self.time_budget_min!r}")
         self.main = {str(k): str(v) for k, v in dict(self.main or {}).items()}
         abl = {}
         for name, variants in dict(self.ablations or {}).items():
@@ -212,10 +220,11 @@ def training_times(training_dir: str | os.PathLike) -> pd.DataFrame:
 
 
 def stage_times(training: pd.DataFrame, eval_timings: Mapping[str, Mapping], augment_metrics: Mapping | None = None,
-                collect_summary: Mapping | None = None) -> pd.DataFrame:
+                collect_summary: Mapping | None = None, extra: Sequence[Mapping[str, Any]] = ()) -> pd.DataFrame:
     """Run time per stage (seconds), with a total row: demonstration collection
     (``collect_summary.json``'s ``wall_s_now``), augmentation (``metrics.json``'s
-    ``dataset_run.seconds``), each training run (``wall_s``) and each evaluation (``elapsed_s``)."""
+    ``dataset_run.seconds``), each training run (``wall_s``), each evaluation (``elapsed_s``) and
+    ``extra`` records (``stage``, ``name``, ``seconds``, ``note``: e.g. ``plasticity_times``)."""
     recs = []
     if collect_summary and collect_summary.get("wall_s_now") is not None:
         recs.append({"stage": "collect", "name": "demonstrations", "seconds": float(collect_summary["wall_s_now"]),
@@ -232,10 +241,57 @@ def stage_times(training: pd.DataFrame, eval_timings: Mapping[str, Mapping], aug
         rate = t.get("episodes_per_min")
         note = f"{t.get('episodes', '?')} episodes" + (f", {rate:.1f}/min" if rate else "")
         recs.append({"stage": "evaluate", "name": name, "seconds": float(t["elapsed_s"]), "note": note})
+    recs += [dict(r) for r in extra]
     out = pd.DataFrame(recs, columns=["stage", "name", "seconds", "note"])
     total = {"stage": "total", "name": "", "seconds": float(out["seconds"].sum()) if len(out) else 0.0,
              "note": "sum of the stages above"}
     return pd.concat([out, pd.DataFrame([total])], ignore_index=True)
+
+
+def plasticity_times(collect_summary: Mapping | None, augment_log: Sequence[Mapping] | None) -> list[dict[str, Any]]:
+    """``stage_times`` records of the new task's data: its collection (``collect_summary.json``)
+    and augmentation (``augment_log.json``: one entry per augment call; the calls add up)."""
+    recs = []
+    if collect_summary and collect_summary.get("wall_s_now") is not None:
+        recs.append({"stage": "collect", "name": "plasticity task", "seconds": float(collect_summary["wall_s_now"]),
+                     "note": f"{collect_summary.get('units_written_now', '?')} units written in the last call"})
+    if augment_log:
+        recs.append({"stage": "augment", "name": "plasticity task",
+                     "seconds": float(sum(float(e.get("seconds", 0.0)) for e in augment_log)),
+                     "note": f"{sum(int(e.get('frames', 0)) for e in augment_log)} augmented frames"})
+    return recs
+
+
+SEARCH_COLUMNS = ["search", "policy", "grid", "points", "steps_per_point", "best", "best_val_loss", "used",
+                  "used_val_loss", "used_is_best", "wall_s"]
+
+
+def search_table(search_dir: str | os.PathLike) -> pd.DataFrame:
+    """One row per hyper-parameter search (``<search>.json`` + ``<search>.csv`` of
+    ``training.search``): the grid, the point with the lowest validation loss, the point the
+    study's run uses and its loss, and the search's training time."""
+    root = Path(search_dir)
+    recs = []
+    for f in sorted(root.glob("*.json")) if root.is_dir() else []:
+        s = json.loads(f.read_text())
+        rows = pd.read_csv(f.with_suffix(".csv")) if f.with_suffix(".csv").is_file() else pd.DataFrame()
+
+        def point(values: Mapping[str, Any]) -> str:
+            return ", ".join(f"{k.split('.', 1)[1]}={v}" for k, v in values.items())
+
+        recs.append({"search": s["search"], "policy": s["policy"],
+                     "grid": "; ".join(f"{k.split('.', 1)[1]}: {'/'.join(map(str, v))}" for k, v in s["grid"].items()),
+                     "points": s["points"], "steps_per_point": (s.get("trainer") or {}).get("max_steps"),
+                     "best": point(s["best"]), "best_val_loss": s["best_val_loss"], "used": point(s["used"]),
+                     "used_val_loss": s.get("used_val_loss"), "used_is_best": bool(s["used_is_best"]),
+                     "wall_s": float(rows["wall_s"].sum()) if "wall_s" in rows else float("nan")})
+    return pd.DataFrame(recs, columns=SEARCH_COLUMNS)
+
+
+def search_times(table: pd.DataFrame) -> list[dict[str, Any]]:
+    """``stage_times`` records of the searches (their runs' training time)."""
+    return [{"stage": "search", "name": r.search, "seconds": float(r.wall_s), "note": f"{r.points} runs"}
+            for r in table.itertuples() if pd.notna(r.wall_s)]
 
 
 # --------------------------------------------------------------------------------------
