@@ -82,7 +82,7 @@ def test_save_load_gives_bit_identical_actions(norm_stats, tmp_path):
     "bad, message",
     [
         ({"film": True}, "film must be False, got True.*vil"),
-        ({"chunk_size": 2}, "chunk_size must be 1 for a per-step policy.*got 2"),
+        ({"chunk_size": 2}, "chunk_size must be 1 .a per-step policy.*got 2"),
         ({"pooling": "attention"}, "pooling must be one of"),
         ({"loss": "nll"}, r"loss must be one of \('l1', 'mse'\), got 'nll'"),
         ({"lang_embed_dim": 0}, "lang_embed_dim must be an integer >= 1, got 0"),

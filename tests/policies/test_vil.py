@@ -122,7 +122,7 @@ def test_save_load_gives_bit_identical_actions(norm_stats, tmp_path):
 @pytest.mark.parametrize(
     "bad, message",
     [
-        ({"chunk_size": 20}, "chunk_size must be 1 for a per-step policy.*got 20"),
+        ({"chunk_size": 20}, "chunk_size must be 1 .a per-step policy.*got 20"),
         ({"pooling": "max"}, r"pooling must be one of \('spatial_softmax', 'avg'\), got 'max'"),
         ({"loss": "huber"}, r"loss must be one of \('l1', 'mse'\), got 'huber'"),
         ({"n_keypoints": 0}, "n_keypoints must be an integer >= 1, got 0"),
@@ -146,7 +146,7 @@ def test_wrong_inputs_are_refused():
         policy.act(make_obs(hw=(48, 64)))
     with pytest.raises(ValueError, match="lacks"):
         policy.act({k: v for k, v in make_obs().items() if k != "lang"})
-    with pytest.raises(ValueError, match=r"batch\['actions'\] has shape \(3, 5, 8\).*chunks of 1"):
+    with pytest.raises(ValueError, match=r"batch\['actions'\] has shape \(3, 5, 8\).*chunk_size=1"):
         policy.loss(make_batch(chunk=5))
     with pytest.raises(ValueError, match="lacks"):
         policy.loss({k: v for k, v in make_batch(chunk=1, n_pad=0).items() if k != "lang"})

@@ -136,3 +136,63 @@ def test_bet_trains_on_roboset_files_with_a_window(tmp_path):
     assert bundle.train[0]["history_pad"].tolist() == [True, False]
     result = run_training(config, root, tmp_path / "run", bundle=bundle)
     assert result.global_step == 2 and result.best_metric is not None
+
+
+def _params(tmp_path, grid="paper"):
+    import yaml
+
+    params = {
+        "scale": "default",
+        "policies": {"rt1": dict(PARAMS["rt1"]), "vil": {}},
+        "trainer": {"max_steps": 50, "batch_size": 4, "lr": 1e-4, "weight_decay": 1e-4, "progress": False,
+                    "device": "cpu"},
+        "training_data": {"kind": "synthetic", "val_fraction": 0.25, "n_samples": 12},
+        "task_sets": {"few": ["a", "b"]},
+        "runs": {"rt1": {"policy": "rt1"}, "vil": {"policy": "vil"}},
+        "searches": {"rt1": {"run": "rt1", "grid": grid, "trainer": {"max_steps": 1}, "params": {"n_layers": 1}},
+                     "vil": {"run": "vil"}},
+    }
+    path = tmp_path / "params.yaml"
+    path.write_text(yaml.safe_dump(params))
+    return params, path
+
+
+def test_search_config_takes_the_run_and_the_search_overrides(tmp_path):
+    from roboagent_study.training.search import search_config_from_params
+
+    params, _ = _params(tmp_path)
+    config, grid = search_config_from_params(params, "rt1")
+    assert grid == PAPER_GRIDS["rt1"]
+    assert config["trainer"]["max_steps"] == 1 and config["trainer"]["lr"] == 1e-4
+    assert config["policy"]["params"]["n_layers"] == 1 and config["policy"]["params"]["n_bins"] == 16
+    params["searches"]["rt1"]["data"] = {"tasks": "$few"}
+    assert search_config_from_params(params, "rt1")[0]["data"]["tasks"] == ["a", "b"]
+    with pytest.raises(ValueError, match="unknown search 'bet'; searches in params.yaml: \\['rt1', 'vil'\\]"):
+        search_config_from_params(params, "bet")
+    with pytest.raises(ValueError, match="the paper searched \\['bet', 'rt1'\\] only, not 'vil'"):
+        search_config_from_params(params, "vil")
+    params["searches"]["rt1"]["grid"] = [1, 2]
+    with pytest.raises(ValueError, match="grid must be 'paper' or a mapping"):
+        search_config_from_params(params, "rt1")
+
+
+def test_search_command_writes_the_table_and_what_it_chose(tmp_path, capsys):
+    import json
+
+    from roboagent_study.cli import main
+
+    _, path = _params(tmp_path, grid={"policy.n_bins": [8, 16], "trainer.lr": [1e-3]})
+    rc = main(["search", "--from-params", "rt1", "--params", str(path), "--run-root", str(tmp_path / "runs"),
+               "--out", str(tmp_path / "out")])
+    assert rc == 0
+    summary = json.loads((tmp_path / "out" / "rt1.json").read_text())
+    with (tmp_path / "out" / "rt1.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert [r["policy.n_bins"] for r in rows] == ["8", "16"] and "run_dir" not in rows[0]
+    losses = {int(r["policy.n_bins"]): float(r["val_loss"]) for r in rows}
+    assert summary["best"]["policy.n_bins"] == min(losses, key=losses.get)
+    assert summary["used"] == {"policy.n_bins": 16, "trainer.lr": 1e-4}       # the run's own values
+    assert summary["used_val_loss"] is None and summary["used_is_best"] is False  # lr 1e-4 is off the grid
+    assert summary["points"] == 2 and summary["trainer"]["max_steps"] == 1
+    assert "search rt1: 2 points" in capsys.readouterr().out
+    assert not list((tmp_path / "out").glob("*.tmp"))

@@ -163,41 +163,6 @@ def observation_window(batch, obs_history: int) -> tuple[Tensor, Tensor, Tensor]
     return batch["history_images"], batch["history_qpos"], batch["history_pad"]
 
 
-def check_window_batch(batch, config, needs_lang: bool = True) -> None:
-    """ValueError unless ``batch`` fits a window policy's ``config`` (fields n_cameras, image_hw,
-    qpos_dim, action_dim, lang_dim, chunk_size, obs_history), naming what is off."""
-    from roboagent_study.policies.base import check_shape
-
-    c, t = config, config.obs_history
-    keys = ["images", "qpos", "actions", "action_pad"] + (["lang"] if needs_lang else [])
-    if t > 1:
-        keys += ["history_images", "history_qpos", "history_pad"]
-    missing = [k for k in keys if k not in batch]
-    if missing:
-        hint = (f" (obs_history={t}: build the data with obs_history={t}, as run_training does)"
-                if any(k.startswith("history_") for k in missing) else "")
-        raise ValueError(f"batch lacks {missing} (has {sorted(batch)}){hint}")
-    hw = c.image_hw or (None, None)
-    check_shape("images", batch["images"], (None, c.n_cameras, 3, *hw),
-                f"(B, n_cameras={c.n_cameras}, 3, H, W) with (H, W) = image_hw={c.image_hw}")
-    if batch["images"].dtype != torch.uint8:
-        raise ValueError(f"batch['images'] must be uint8, got {batch['images'].dtype}")
-    b = batch["images"].shape[0]
-    check_shape("qpos", batch["qpos"], (b, c.qpos_dim), f"(B, qpos_dim={c.qpos_dim})")
-    check_shape("actions", batch["actions"], (b, c.chunk_size, c.action_dim),
-                f"(B, chunk_size={c.chunk_size}, action_dim={c.action_dim})")
-    check_shape("action_pad", batch["action_pad"], (b, c.chunk_size), f"(B, chunk_size={c.chunk_size})")
-    if needs_lang:
-        check_shape("lang", batch["lang"], (b, c.lang_dim), f"(B, lang_dim={c.lang_dim})")
-    if t > 1:
-        check_shape("history_images", batch["history_images"], (b, t, c.n_cameras, 3, *hw),
-                    f"(B, obs_history={t}, n_cameras={c.n_cameras}, 3, H, W)")
-        if batch["history_images"].dtype != torch.uint8:
-            raise ValueError(f"batch['history_images'] must be uint8, got {batch['history_images'].dtype}")
-        check_shape("history_qpos", batch["history_qpos"], (b, t, c.qpos_dim), f"(B, obs_history={t}, qpos_dim)")
-        check_shape("history_pad", batch["history_pad"], (b, t), f"(B, obs_history={t})")
-
-
 class ObservationHistory:
     """The last T per-step entries (e.g. encoded frames) of N envs stepped in lockstep.
 

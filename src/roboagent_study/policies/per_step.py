@@ -38,10 +38,20 @@ from roboagent_study.policies.base import (
     LANG,
     QPOS,
     Policy,
-    check_shape,
+    check_batch_shapes,
     stack_observation,
 )
 from roboagent_study.policies.blocks import ImageNetNormalize, SpatialSoftmax, mlp
+from roboagent_study.policies.checks import (
+    as_tuples,
+    need_backbone,
+    need_bools,
+    need_choice,
+    need_dropout,
+    need_image_hw,
+    need_ints,
+    need_next_step,
+)
 from roboagent_study.policies.mt_act.modeling import FiLMResNet
 
 POOLINGS = ("spatial_softmax", "avg")
@@ -109,46 +119,17 @@ class PerStepConfig:
     loss: str = "l1"
 
     def __post_init__(self) -> None:
-        for name in ("backbone_widths", "backbone_blocks", "film_stages", "mlp_hidden"):
-            setattr(self, name, tuple(getattr(self, name)))
-        if self.image_hw is not None:
-            self.image_hw = tuple(self.image_hw)
+        as_tuples(self, ("backbone_widths", "backbone_blocks", "film_stages", "mlp_hidden"))
         self._validate()
 
     def _validate(self) -> None:
-        for name in ("action_dim", "qpos_dim", "lang_dim", "n_cameras", "chunk_size",
-                     "lang_embed_dim", "n_keypoints"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
-        if self.chunk_size != 1:
-            raise ValueError(
-                f"chunk_size must be 1 for a per-step policy (it predicts the next action only), "
-                f"got {self.chunk_size}"
-            )
-        # A bad config value is a ValueError whatever its type, as in MTACTConfig.
-        for name in ("stem_maxpool", "film"):
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"{name} must be true or false, got {getattr(self, name)!r}")  # noqa: TRY004
-        if self.image_hw is not None and (
-            len(self.image_hw) != 2 or any(not isinstance(v, int) or v < 1 for v in self.image_hw)
-        ):
-            raise ValueError(f"image_hw must be (height, width) of positive ints, got {self.image_hw!r}")
-        if not self.backbone_widths or len(self.backbone_widths) != len(self.backbone_blocks):
-            raise ValueError(
-                f"backbone_widths {self.backbone_widths} and backbone_blocks "
-                f"{self.backbone_blocks} must be non-empty and of equal length"
-            )
-        if any(not isinstance(v, int) or v < 1 for v in self.backbone_widths + self.backbone_blocks):
-            raise ValueError(
-                f"backbone_widths {self.backbone_widths} and backbone_blocks "
-                f"{self.backbone_blocks} must be positive integers"
-            )
-        n_stages = len(self.backbone_widths)
-        if self.film and any(s < 1 or s > n_stages for s in self.film_stages):
-            raise ValueError(f"film_stages {self.film_stages} must lie in 1..{n_stages}")
-        if self.pooling not in POOLINGS:
-            raise ValueError(f"pooling must be one of {POOLINGS}, got {self.pooling!r}")
+        need_ints(self, ("action_dim", "qpos_dim", "lang_dim", "n_cameras", "chunk_size", "lang_embed_dim",
+                         "n_keypoints"))
+        need_next_step(self.chunk_size, "a per-step policy")
+        need_bools(self, ("stem_maxpool", "film"))
+        need_image_hw(self.image_hw)
+        need_backbone(self.backbone_widths, self.backbone_blocks, self.film_stages if self.film else ())
+        need_choice("pooling", self.pooling, POOLINGS)
         if self.camera_embed_dim is not None and (
             isinstance(self.camera_embed_dim, bool) or not isinstance(self.camera_embed_dim, int)
             or self.camera_embed_dim < 1
@@ -156,10 +137,8 @@ class PerStepConfig:
             raise ValueError(f"camera_embed_dim must be None or an integer >= 1, got {self.camera_embed_dim!r}")
         if any(isinstance(v, bool) or not isinstance(v, int) or v < 1 for v in self.mlp_hidden):
             raise ValueError(f"mlp_hidden must be positive integers, got {self.mlp_hidden}")
-        if not 0.0 <= self.dropout < 1.0:
-            raise ValueError(f"dropout must be in [0, 1), got {self.dropout}")
-        if self.loss not in LOSSES:
-            raise ValueError(f"loss must be one of {LOSSES}, got {self.loss!r}")
+        need_dropout(self.dropout)
+        need_choice("loss", self.loss, LOSSES)
 
 
 class PerStepNet(nn.Module):
@@ -222,21 +201,7 @@ class PerStepPolicy(Policy):
 
     # --- training ---------------------------------------------------------------------------
     def check_batch(self, batch: Mapping[str, Tensor]) -> None:
-        c = self.config
-        missing = [k for k in (IMAGES, QPOS, ACTIONS, ACTION_PAD, LANG) if k not in batch]
-        if missing:
-            raise ValueError(f"batch lacks {missing} (has {sorted(batch)})")
-        hw = c.image_hw or (None, None)
-        check_shape(IMAGES, batch[IMAGES], (None, c.n_cameras, 3, *hw),
-                    f"(B, n_cameras={c.n_cameras}, 3, H, W) with (H, W) = image_hw={c.image_hw}")
-        if batch[IMAGES].dtype != torch.uint8:
-            raise ValueError(f"batch['images'] must be uint8, got {batch[IMAGES].dtype}")
-        b = batch[IMAGES].shape[0]
-        check_shape(QPOS, batch[QPOS], (b, c.qpos_dim), f"(B, qpos_dim={c.qpos_dim})")
-        check_shape(ACTIONS, batch[ACTIONS], (b, 1, c.action_dim),
-                    f"(B, 1, action_dim={c.action_dim}): a per-step policy trains on chunks of 1")
-        check_shape(ACTION_PAD, batch[ACTION_PAD], (b, 1), "(B, 1)")
-        check_shape(LANG, batch[LANG], (b, c.lang_dim), f"(B, lang_dim={c.lang_dim})")
+        check_batch_shapes(batch, self.config)
 
     def loss(self, batch: Mapping[str, Tensor]) -> tuple[Tensor, dict[str, float]]:
         self.check_batch(batch)

@@ -23,3 +23,45 @@ def add_commands(subparsers) -> None:
     )
     add_train_arguments(parser)
     parser.set_defaults(handler=_train)
+    add_search_command(subparsers)
+
+
+def _search(args: argparse.Namespace) -> int:
+    from roboagent_study.params import load_params
+    from roboagent_study.training.search import (
+        grid_search,
+        point_of,
+        search_config_from_params,
+        search_summary,
+        write_search_outputs,
+    )
+    from roboagent_study.training.train import config_from_params
+
+    params = load_params(args.params, args.scale)
+    config, grid = search_config_from_params(params, args.from_params)
+    run = dict(params["searches"][args.from_params] or {}).get("run", args.from_params)
+    used = point_of(config_from_params(params, run), list(grid))
+    result = grid_search(config, grid, args.run_root)
+    summary = search_summary(args.from_params, config, grid, result, used)
+    table, path = write_search_outputs(args.out, args.from_params, result, summary)
+    best = ", ".join(f"{k} = {v}" for k, v in summary["best"].items())
+    print(f"search {args.from_params}: {len(result.rows)} points; lowest validation loss "
+          f"{summary['best_val_loss']:.4f} at {best}; the run uses "
+          f"{'the same' if summary['used_is_best'] else summary['used']} -> {table}, {path}")
+    return 0
+
+
+def add_search_command(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "search",
+        help="grid-search a baseline's hyper-parameters by validation loss (the paper's grids)",
+        description="Train one short run per grid point of a search of params.yaml's `searches` "
+        "section and keep the point with the lowest validation loss. Interrupted searches resume; "
+        "finished points are not trained again.",
+    )
+    parser.add_argument("--from-params", required=True, metavar="NAME", help="a search of params.yaml's `searches`")
+    parser.add_argument("--params", default=None, help="params.yaml (default: found upwards)")
+    parser.add_argument("--scale", default=None, help="scale (default: params.yaml's)")
+    parser.add_argument("--run-root", required=True, help="folder for the grid's runs (one sub-folder each)")
+    parser.add_argument("--out", default="results/search", help="folder for <name>.csv and <name>.json")
+    parser.set_defaults(handler=_search)

@@ -143,3 +143,83 @@ def _write_table(path: Path, rows: list[dict[str, Any]]) -> None:
         w.writeheader()
         w.writerows(rows)
     os.replace(tmp, path)
+
+
+def search_config_from_params(params: Mapping[str, Any], name: str) -> tuple[dict[str, Any], dict[str, list[Any]]]:
+    """The base training config and the grid of search ``name`` of params.yaml's ``searches``.
+
+    ``searches.<name>``: ``run`` (a run of ``runs``, default ``name``) whose config is the base;
+    ``params`` / ``trainer`` / ``data`` merged over that run's sections (a short fixed budget,
+    a task subset: ``data.tasks`` may name a ``task_sets`` entry); ``grid``: ``paper`` (the
+    paper's grid for the run's policy, ``PAPER_GRIDS``) or a mapping of dotted keys to values.
+    """
+    from roboagent_study.params import deep_merge, expand_task_sets
+    from roboagent_study.training.train import config_from_params
+
+    searches = dict(params.get("searches") or {})
+    if name not in searches:
+        raise ValueError(f"unknown search {name!r}; searches in params.yaml: {sorted(searches)}")
+    spec = dict(searches[name] or {})
+    config = config_from_params(params, spec.get("run", name))
+    config["policy"]["params"] = deep_merge(config["policy"]["params"], spec.get("params") or {})
+    config["trainer"] = deep_merge(config["trainer"], spec.get("trainer") or {})
+    data = deep_merge(config["data"], spec.get("data") or {})
+    if data.get("tasks") is not None:
+        data["tasks"] = expand_task_sets(data["tasks"], params.get("task_sets"))
+    config["data"] = data
+    grid = spec.get("grid", "paper")
+    if grid == "paper":
+        policy = config["policy"]["name"]
+        if policy not in PAPER_GRIDS:
+            raise ValueError(f"search {name!r}: the paper searched {sorted(PAPER_GRIDS)} only, not {policy!r}; "
+                             "give the search a grid of dotted keys")
+        grid = PAPER_GRIDS[policy]
+    elif not isinstance(grid, Mapping):
+        raise ValueError(f"search {name!r}: grid must be 'paper' or a mapping of dotted keys to lists, got {grid!r}")
+    return config, {k: list(v) for k, v in dict(grid).items()}
+
+
+def point_of(config: Mapping[str, Any], keys: Sequence[str]) -> dict[str, Any]:
+    """The values a training ``config`` gives the grid's dotted ``keys`` (None where unset)."""
+    out = {}
+    for key in keys:
+        section, name = key.split(".", 1)
+        node = dict(config.get(section) or {})
+        if section == "policy":
+            node = dict(node.get("params") or {})
+        out[key] = node.get(name)
+    return out
+
+
+def search_summary(name: str, config: Mapping[str, Any], grid: Mapping[str, Sequence[Any]],
+                   result: SearchResult, used: Mapping[str, Any]) -> dict[str, Any]:
+    """What a search chose beside what the study's run uses: ``best`` (the grid point with the
+    lowest validation loss), ``used`` (the run's own values of the grid's keys) and whether
+    they agree, with the validation loss of the used point where the grid holds it."""
+    keys = list(grid)
+    best = {k: result.best[k] for k in keys}
+    used = {k: used.get(k) for k in keys}
+    used_row = next((r for r in result.rows if all(r[k] == used[k] for k in keys)), None)
+    return {
+        "search": name, "policy": config["policy"]["name"], "grid": {k: list(v) for k, v in grid.items()},
+        "points": len(result.rows), "best": best, "best_val_loss": result.best["val_loss"],
+        "used": used, "used_val_loss": None if used_row is None else used_row["val_loss"],
+        "used_is_best": best == used,
+        "trainer": {k: config["trainer"].get(k) for k in ("max_steps", "time_budget_min", "batch_size")},
+        "tasks": config["data"].get("tasks"),
+    }
+
+
+def write_search_outputs(out_dir: str | os.PathLike, name: str, result: SearchResult,
+                         summary: Mapping[str, Any]) -> tuple[Path, Path]:
+    """``<out_dir>/<name>.csv`` (one row per grid point) and ``<name>.json`` (the summary),
+    each written to a temporary file and renamed."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    table = out / f"{name}.csv"
+    _write_table(table, [{k: v for k, v in r.items() if k != "run_dir"} for r in result.rows])
+    path = out / f"{name}.json"
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(summary, indent=1, default=str) + "\n")
+    os.replace(tmp, path)
+    return table, path

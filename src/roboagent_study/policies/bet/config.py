@@ -5,6 +5,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from roboagent_study.constants import ACTION_DIM, ARM_DOF, LANG_DIM
+from roboagent_study.policies.checks import (
+    as_tuples,
+    need_attention,
+    need_backbone,
+    need_bools,
+    need_dropout,
+    need_image_hw,
+    need_ints,
+    need_next_step,
+    need_non_negative,
+)
 
 
 @dataclass
@@ -94,52 +105,21 @@ class BeTConfig:
     sample_seed: int = 0
 
     def __post_init__(self) -> None:
-        for name in ("backbone_widths", "backbone_blocks", "film_stages"):
-            setattr(self, name, tuple(getattr(self, name)))
-        if self.image_hw is not None:
-            self.image_hw = tuple(self.image_hw)
+        as_tuples(self, ("backbone_widths", "backbone_blocks", "film_stages"))
         self._validate()
 
     def _validate(self) -> None:
-        positive = ("action_dim", "qpos_dim", "lang_dim", "n_cameras", "chunk_size", "obs_history",
-                    "dim_model", "n_heads", "dim_feedforward", "n_layers", "n_clusters",
-                    "kmeans_iters", "kmeans_max_samples")
-        for name in positive:
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
-        for name in ("kmeans_seed", "sample_seed"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-                raise ValueError(f"{name} must be an integer >= 0, got {value!r}")
-        for name in ("stem_maxpool", "use_qpos", "lang_token"):
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"{name} must be true or false, got {getattr(self, name)!r}")
-        if self.chunk_size != 1:
-            raise ValueError(f"chunk_size must be 1 (BeT predicts the next action only), got {self.chunk_size}")
-        if self.image_hw is not None and (
-            len(self.image_hw) != 2 or any(not isinstance(v, int) or v < 1 for v in self.image_hw)
-        ):
-            raise ValueError(f"image_hw must be (height, width) of positive ints, got {self.image_hw!r}")
-        if not self.backbone_widths or len(self.backbone_widths) != len(self.backbone_blocks):
-            raise ValueError(f"backbone_widths {self.backbone_widths} and backbone_blocks "
-                             f"{self.backbone_blocks} must be non-empty and of equal length")
-        if any(v < 1 for v in self.backbone_widths + self.backbone_blocks):
-            raise ValueError(f"backbone_widths {self.backbone_widths} and backbone_blocks "
-                             f"{self.backbone_blocks} must be positive")
-        n_stages = len(self.backbone_widths)
-        if any(s < 1 or s > n_stages for s in self.film_stages):
-            raise ValueError(f"film_stages {self.film_stages} must lie in 1..{n_stages}")
-        if self.dim_model % self.n_heads:
-            raise ValueError(f"dim_model={self.dim_model} must be divisible by n_heads={self.n_heads}")
-        if not 0.0 <= self.dropout < 1.0:
-            raise ValueError(f"dropout must be in [0, 1), got {self.dropout}")
-        if self.focal_gamma < 0:
-            raise ValueError(f"focal_gamma must be >= 0, got {self.focal_gamma}")
-        if self.offset_loss_weight < 0:
-            raise ValueError(f"offset_loss_weight must be >= 0, got {self.offset_loss_weight}")
-        if self.sample_temperature < 0:
-            raise ValueError(f"sample_temperature must be >= 0, got {self.sample_temperature}")
+        need_ints(self, ("action_dim", "qpos_dim", "lang_dim", "n_cameras", "chunk_size", "obs_history", "dim_model",
+                         "n_heads", "dim_feedforward", "n_layers", "n_clusters", "kmeans_iters",
+                         "kmeans_max_samples"))
+        need_ints(self, ("kmeans_seed", "sample_seed"), minimum=0)
+        need_bools(self, ("stem_maxpool", "use_qpos", "lang_token"))
+        need_next_step(self.chunk_size, "BeT")
+        need_image_hw(self.image_hw)
+        need_backbone(self.backbone_widths, self.backbone_blocks, self.film_stages)
+        need_attention(self.dim_model, self.n_heads)
+        need_dropout(self.dropout)
+        need_non_negative(self, ("focal_gamma", "offset_loss_weight", "sample_temperature"))
 
     @classmethod
     def paper_scale(cls, **overrides) -> BeTConfig:

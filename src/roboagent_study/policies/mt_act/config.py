@@ -5,6 +5,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from roboagent_study.constants import ACTION_DIM, ARM_DOF, LANG_DIM
+from roboagent_study.policies.checks import (
+    as_tuples,
+    need_attention,
+    need_backbone,
+    need_bools,
+    need_choice,
+    need_dropout,
+    need_image_hw,
+    need_ints,
+    need_non_negative,
+)
 from roboagent_study.policies.temporal_aggregation import EXECUTION_MODES
 
 
@@ -105,58 +116,23 @@ class MTACTConfig:
     temporal_agg_k: float = 0.01
 
     def __post_init__(self) -> None:
-        for name in ("backbone_widths", "backbone_blocks", "film_stages"):
-            setattr(self, name, tuple(getattr(self, name)))
-        if self.image_hw is not None:
-            self.image_hw = tuple(self.image_hw)
+        as_tuples(self, ("backbone_widths", "backbone_blocks", "film_stages"))
         self._validate()
 
     def _validate(self) -> None:
-        positive = (
-            "action_dim", "qpos_dim", "lang_dim", "n_cameras", "chunk_size", "dim_model",
-            "n_heads", "dim_feedforward", "n_encoder_layers", "n_decoder_layers", "latent_dim",
-            "n_vae_encoder_layers",
-        )
-        for name in positive:
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
-        for name in ("use_language", "film", "stem_maxpool", "pre_norm", "first_layer_only_bug",
-                     "pos_embed_per_camera", "use_vae", "vae_encode_qpos"):
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"{name} must be true or false, got {getattr(self, name)!r}")
-        if self.image_hw is not None and (
-            len(self.image_hw) != 2 or any(not isinstance(v, int) or v < 1 for v in self.image_hw)
-        ):
-            raise ValueError(f"image_hw must be (height, width) of positive ints, got {self.image_hw!r}")
-        if not self.backbone_widths or len(self.backbone_widths) != len(self.backbone_blocks):
-            raise ValueError(
-                f"backbone_widths {self.backbone_widths} and backbone_blocks "
-                f"{self.backbone_blocks} must be non-empty and of equal length"
-            )
-        if any(v < 1 for v in self.backbone_widths + self.backbone_blocks):
-            raise ValueError(
-                f"backbone_widths {self.backbone_widths} and backbone_blocks "
-                f"{self.backbone_blocks} must be positive"
-            )
-        n_stages = len(self.backbone_widths)
-        if any(s < 1 or s > n_stages for s in self.film_stages):
-            raise ValueError(f"film_stages {self.film_stages} must lie in 1..{n_stages}")
+        need_ints(self, ("action_dim", "qpos_dim", "lang_dim", "n_cameras", "chunk_size", "dim_model", "n_heads",
+                         "dim_feedforward", "n_encoder_layers", "n_decoder_layers", "latent_dim",
+                         "n_vae_encoder_layers"))
+        need_bools(self, ("use_language", "film", "stem_maxpool", "pre_norm", "first_layer_only_bug",
+                          "pos_embed_per_camera", "use_vae", "vae_encode_qpos"))
+        need_image_hw(self.image_hw)
+        need_backbone(self.backbone_widths, self.backbone_blocks, self.film_stages)
         if self.film and not self.use_language:
             raise ValueError("film=True needs use_language=True (FiLM conditions on language)")
-        if self.dim_model % self.n_heads:
-            raise ValueError(f"dim_model={self.dim_model} must be divisible by n_heads={self.n_heads}")
-        if self.dim_model % 4:
-            # the 2-D sine embedding gives dim_model / 2 channels to each axis, in sin/cos pairs
-            raise ValueError(f"dim_model={self.dim_model} must be a multiple of 4")
-        if not 0.0 <= self.dropout < 1.0:
-            raise ValueError(f"dropout must be in [0, 1), got {self.dropout}")
-        if self.kl_weight < 0:
-            raise ValueError(f"kl_weight must be >= 0, got {self.kl_weight}")
-        if self.execution not in EXECUTION_MODES:
-            raise ValueError(f"execution must be one of {EXECUTION_MODES}, got {self.execution!r}")
-        if self.temporal_agg_k < 0:
-            raise ValueError(f"temporal_agg_k must be >= 0, got {self.temporal_agg_k}")
+        need_attention(self.dim_model, self.n_heads, sine_2d=True)
+        need_dropout(self.dropout)
+        need_non_negative(self, ("kl_weight", "temporal_agg_k"))
+        need_choice("execution", self.execution, EXECUTION_MODES)
 
     @classmethod
     def paper_scale(cls, **overrides) -> MTACTConfig:

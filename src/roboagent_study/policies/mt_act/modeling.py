@@ -48,7 +48,7 @@ from roboagent_study.policies.base import (
     LANG,
     QPOS,
     Policy,
-    check_shape,
+    check_batch_shapes,
     stack_observation,
 )
 from roboagent_study.policies.mt_act.config import MTACTConfig
@@ -388,23 +388,7 @@ class MTACTPolicy(Policy):
 
     # --- training ---------------------------------------------------------------------------
     def check_batch(self, batch: Mapping[str, Tensor]) -> None:
-        c = self.config
-        needed = [IMAGES, QPOS, ACTIONS, ACTION_PAD] + ([LANG] if c.use_language else [])
-        missing = [k for k in needed if k not in batch]
-        if missing:
-            raise ValueError(f"batch lacks {missing} (has {sorted(batch)})")
-        hw = c.image_hw or (None, None)
-        check_shape(IMAGES, batch[IMAGES], (None, c.n_cameras, 3, *hw),
-                    f"(B, n_cameras={c.n_cameras}, 3, H, W) with (H, W) = image_hw={c.image_hw}")
-        if batch[IMAGES].dtype != torch.uint8:
-            raise ValueError(f"batch['images'] must be uint8, got {batch[IMAGES].dtype}")
-        b = batch[IMAGES].shape[0]
-        check_shape(QPOS, batch[QPOS], (b, c.qpos_dim), f"(B, qpos_dim={c.qpos_dim})")
-        check_shape(ACTIONS, batch[ACTIONS], (b, c.chunk_size, c.action_dim),
-                    f"(B, chunk_size={c.chunk_size}, action_dim={c.action_dim})")
-        check_shape(ACTION_PAD, batch[ACTION_PAD], (b, c.chunk_size), f"(B, chunk_size={c.chunk_size})")
-        if c.use_language:
-            check_shape(LANG, batch[LANG], (b, c.lang_dim), f"(B, lang_dim={c.lang_dim})")
+        check_batch_shapes(batch, self.config, needs_lang=self.config.use_language)
 
     def loss(self, batch: Mapping[str, Tensor]) -> tuple[Tensor, dict[str, float]]:
         self.check_batch(batch)

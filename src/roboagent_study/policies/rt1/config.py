@@ -5,6 +5,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from roboagent_study.constants import ACTION_DIM, ARM_DOF, LANG_DIM
+from roboagent_study.policies.checks import (
+    as_tuples,
+    need_attention,
+    need_backbone,
+    need_bools,
+    need_dropout,
+    need_image_hw,
+    need_ints,
+    need_next_step,
+)
 
 
 @dataclass
@@ -78,45 +88,19 @@ class RT1Config:
     action_high: float = 3.0
 
     def __post_init__(self) -> None:
-        for name in ("backbone_widths", "backbone_blocks", "film_stages"):
-            setattr(self, name, tuple(getattr(self, name)))
-        if self.image_hw is not None:
-            self.image_hw = tuple(self.image_hw)
+        as_tuples(self, ("backbone_widths", "backbone_blocks", "film_stages"))
         self._validate()
 
     def _validate(self) -> None:
-        positive = ("action_dim", "qpos_dim", "lang_dim", "n_cameras", "chunk_size", "obs_history",
-                    "tokens_per_image", "token_learner_hidden", "dim_model", "n_heads",
-                    "dim_feedforward", "n_layers", "n_bins")
-        for name in positive:
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
-        for name in ("stem_maxpool", "use_qpos"):
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"{name} must be true or false, got {getattr(self, name)!r}")
-        if self.chunk_size != 1:
-            raise ValueError(f"chunk_size must be 1 (RT-1 predicts the next action only), got {self.chunk_size}")
-        if self.image_hw is not None and (
-            len(self.image_hw) != 2 or any(not isinstance(v, int) or v < 1 for v in self.image_hw)
-        ):
-            raise ValueError(f"image_hw must be (height, width) of positive ints, got {self.image_hw!r}")
-        if not self.backbone_widths or len(self.backbone_widths) != len(self.backbone_blocks):
-            raise ValueError(f"backbone_widths {self.backbone_widths} and backbone_blocks "
-                             f"{self.backbone_blocks} must be non-empty and of equal length")
-        if any(v < 1 for v in self.backbone_widths + self.backbone_blocks):
-            raise ValueError(f"backbone_widths {self.backbone_widths} and backbone_blocks "
-                             f"{self.backbone_blocks} must be positive")
-        n_stages = len(self.backbone_widths)
-        if any(s < 1 or s > n_stages for s in self.film_stages):
-            raise ValueError(f"film_stages {self.film_stages} must lie in 1..{n_stages}")
-        if self.dim_model % self.n_heads:
-            raise ValueError(f"dim_model={self.dim_model} must be divisible by n_heads={self.n_heads}")
-        if self.dim_model % 4:
-            # the 2-D sine embedding of the feature map gives dim_model / 2 channels per axis
-            raise ValueError(f"dim_model={self.dim_model} must be a multiple of 4")
-        if not 0.0 <= self.dropout < 1.0:
-            raise ValueError(f"dropout must be in [0, 1), got {self.dropout}")
+        need_ints(self, ("action_dim", "qpos_dim", "lang_dim", "n_cameras", "chunk_size", "obs_history",
+                         "tokens_per_image", "token_learner_hidden", "dim_model", "n_heads", "dim_feedforward",
+                         "n_layers", "n_bins"))
+        need_bools(self, ("stem_maxpool", "use_qpos"))
+        need_next_step(self.chunk_size, "RT-1")
+        need_image_hw(self.image_hw)
+        need_backbone(self.backbone_widths, self.backbone_blocks, self.film_stages)
+        need_attention(self.dim_model, self.n_heads, sine_2d=True)
+        need_dropout(self.dropout)
         if self.n_bins < 2:
             raise ValueError(f"n_bins must be >= 2, got {self.n_bins}")
         if not self.action_low < self.action_high:

@@ -43,13 +43,13 @@ from roboagent_study.policies.base import (
     LANG,
     QPOS,
     Policy,
+    check_batch_shapes,
     stack_observation,
 )
 from roboagent_study.policies.blocks import (
     CausalTransformer,
     ImageNetNormalize,
     ObservationHistory,
-    check_window_batch,
     observation_window,
     window_attention_mask,
 )
@@ -147,7 +147,7 @@ class RT1Policy(Policy):
 
     # --- training ---------------------------------------------------------------------------
     def check_batch(self, batch: Mapping[str, Tensor]) -> None:
-        check_window_batch(batch, self.config)
+        check_batch_shapes(batch, self.config)
 
     def loss(self, batch: Mapping[str, Tensor]) -> tuple[Tensor, dict[str, float]]:
         self.check_batch(batch)
