@@ -11,7 +11,6 @@ scale = None          # smoke | default | paper (None: params.yaml's `scale`)
 params_file = "params.yaml"
 
 # %%
-import json
 from pathlib import Path
 
 from roboagent_study.analysis import report, study, study_figs
@@ -32,20 +31,13 @@ rows = study.load_rows(out / "evaluation")
 tables = study.study_tables(rows, config, paper)
 training = study.training_times(out / "training")
 tables["search"] = study.search_table(out / "search")
-
-
-def read_json(path):
-    path = Path(path)
-    return json.loads(path.read_text()) if path.is_file() else None
-
-
 plasticity = params.get("plasticity") or {}
 tables["run_times"] = study.stage_times(
     training, study.load_eval_timings(out / "evaluation"),
-    read_json(Path(params["augment"]["results"]) / "metrics.json"),
-    read_json(Path(params["collect"]["out"]) / "collect_summary.json"),
-    extra=[*study.plasticity_times(read_json(Path(plasticity["collect"]["out"]) / "collect_summary.json"),
-                                   read_json(Path(plasticity["augment"]["out"]) / "augment_log.json")),
+    study.read_json(Path(params["augment"]["results"]) / "metrics.json"),
+    study.read_json(Path(params["collect"]["out"]) / "collect_summary.json"),
+    extra=[*study.plasticity_times(study.read_json(Path(plasticity["collect"]["out"]) / "collect_summary.json"),
+                                   study.read_json(Path(plasticity["augment"]["out"]) / "augment_log.json")),
            *study.search_times(tables["search"])])
 tables["training_times"] = training
 tables["hyperparameters"] = study.hyperparameter_table(params, config.hyperparameter_runs, paper["hyperparameters"],

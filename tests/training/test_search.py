@@ -161,7 +161,7 @@ def test_search_config_takes_the_run_and_the_search_overrides(tmp_path):
     from roboagent_study.training.search import search_config_from_params
 
     params, _ = _params(tmp_path)
-    config, grid = search_config_from_params(params, "rt1")
+    config, grid, used = search_config_from_params(params, "rt1")
     assert grid == PAPER_GRIDS["rt1"]
     assert config["trainer"]["max_steps"] == 1 and config["trainer"]["lr"] == 1e-4
     assert config["policy"]["params"]["n_layers"] == 1 and config["policy"]["params"]["n_bins"] == 16

@@ -186,7 +186,9 @@ def load_rows(eval_root: str | os.PathLike, evals: Iterable[str] | None = None) 
     return pd.concat(frames, ignore_index=True)
 
 
-def _read_json(path: Path) -> dict | None:
+def read_json(path: str | os.PathLike) -> Any:
+    """The JSON file at ``path``, or None where there is none."""
+    path = Path(path)
     if not path.is_file():
         return None
     return json.loads(path.read_text())
@@ -197,7 +199,7 @@ def load_eval_timings(eval_root: str | os.PathLike) -> dict[str, dict]:
     root = Path(eval_root)
     if not root.is_dir():
         return {}
-    return {p.name: t for p in sorted(root.iterdir()) if (t := _read_json(p / "timing.json")) is not None}
+    return {p.name: t for p in sorted(root.iterdir()) if (t := read_json(p / "timing.json")) is not None}
 
 
 def training_times(training_dir: str | os.PathLike) -> pd.DataFrame:
@@ -225,10 +227,8 @@ def stage_times(training: pd.DataFrame, eval_timings: Mapping[str, Mapping], aug
     (``collect_summary.json``'s ``wall_s_now``), augmentation (``metrics.json``'s
     ``dataset_run.seconds``), each training run (``wall_s``), each evaluation (``elapsed_s``) and
     ``extra`` records (``stage``, ``name``, ``seconds``, ``note``: e.g. ``plasticity_times``)."""
-    recs = []
-    if collect_summary and collect_summary.get("wall_s_now") is not None:
-        recs.append({"stage": "collect", "name": "demonstrations", "seconds": float(collect_summary["wall_s_now"]),
-                     "note": "the last collect call (units already on disk are not re-timed)"})
+    recs = _collect_record(collect_summary, "demonstrations",
+                           "the last collect call (units already on disk are not re-timed)")
     run = (augment_metrics or {}).get("dataset_run") or {}
     if run.get("seconds") is not None:
         recs.append({"stage": "augment", "name": "dataset", "seconds": float(run["seconds"]),
@@ -248,13 +248,18 @@ def stage_times(training: pd.DataFrame, eval_timings: Mapping[str, Mapping], aug
     return pd.concat([out, pd.DataFrame([total])], ignore_index=True)
 
 
+def _collect_record(collect_summary: Mapping | None, name: str, note: str) -> list[dict[str, Any]]:
+    """The ``stage_times`` record of a collect call (``collect_summary.json``'s ``wall_s_now``), if timed."""
+    if not collect_summary or collect_summary.get("wall_s_now") is None:
+        return []
+    return [{"stage": "collect", "name": name, "seconds": float(collect_summary["wall_s_now"]), "note": note}]
+
+
 def plasticity_times(collect_summary: Mapping | None, augment_log: Sequence[Mapping] | None) -> list[dict[str, Any]]:
     """``stage_times`` records of the new task's data: its collection (``collect_summary.json``)
     and augmentation (``augment_log.json``: one entry per augment call; the calls add up)."""
-    recs = []
-    if collect_summary and collect_summary.get("wall_s_now") is not None:
-        recs.append({"stage": "collect", "name": "plasticity task", "seconds": float(collect_summary["wall_s_now"]),
-                     "note": f"{collect_summary.get('units_written_now', '?')} units written in the last call"})
+    recs = _collect_record(collect_summary, "plasticity task",
+                           f"{(collect_summary or {}).get('units_written_now', '?')} units written in the last call")
     if augment_log:
         recs.append({"stage": "augment", "name": "plasticity task",
                      "seconds": float(sum(float(e.get("seconds", 0.0)) for e in augment_log)),
@@ -266,6 +271,11 @@ SEARCH_COLUMNS = ["search", "policy", "grid", "points", "steps_per_point", "best
                   "used_val_loss", "used_is_best", "wall_s"]
 
 
+def _point_label(values: Mapping[str, Any]) -> str:
+    """``{"policy.n_bins": 64, "trainer.lr": 0.001}`` -> ``n_bins=64, lr=0.001``."""
+    return ", ".join(f"{k.split('.', 1)[1]}={v}" for k, v in values.items())
+
+
 def search_table(search_dir: str | os.PathLike) -> pd.DataFrame:
     """One row per hyper-parameter search (``<search>.json`` + ``<search>.csv`` of
     ``training.search``): the grid, the point with the lowest validation loss, the point the
@@ -275,14 +285,10 @@ def search_table(search_dir: str | os.PathLike) -> pd.DataFrame:
     for f in sorted(root.glob("*.json")) if root.is_dir() else []:
         s = json.loads(f.read_text())
         rows = pd.read_csv(f.with_suffix(".csv")) if f.with_suffix(".csv").is_file() else pd.DataFrame()
-
-        def point(values: Mapping[str, Any]) -> str:
-            return ", ".join(f"{k.split('.', 1)[1]}={v}" for k, v in values.items())
-
         recs.append({"search": s["search"], "policy": s["policy"],
                      "grid": "; ".join(f"{k.split('.', 1)[1]}: {'/'.join(map(str, v))}" for k, v in s["grid"].items()),
                      "points": s["points"], "steps_per_point": (s.get("trainer") or {}).get("max_steps"),
-                     "best": point(s["best"]), "best_val_loss": s["best_val_loss"], "used": point(s["used"]),
+                     "best": _point_label(s["best"]), "best_val_loss": s["best_val_loss"], "used": _point_label(s["used"]),
                      "used_val_loss": s.get("used_val_loss"), "used_is_best": bool(s["used_is_best"]),
                      "wall_s": float(rows["wall_s"].sum()) if "wall_s" in rows else float("nan")})
     return pd.DataFrame(recs, columns=SEARCH_COLUMNS)

@@ -30,17 +30,13 @@ def _search(args: argparse.Namespace) -> int:
     from roboagent_study.params import load_params
     from roboagent_study.training.search import (
         grid_search,
-        point_of,
         search_config_from_params,
         search_summary,
         write_search_outputs,
     )
-    from roboagent_study.training.train import config_from_params
 
     params = load_params(args.params, args.scale)
-    config, grid = search_config_from_params(params, args.from_params)
-    run = dict(params["searches"][args.from_params] or {}).get("run", args.from_params)
-    used = point_of(config_from_params(params, run), list(grid))
+    config, grid, used = search_config_from_params(params, args.from_params)
     result = grid_search(config, grid, args.run_root)
     summary = search_summary(args.from_params, config, grid, result, used)
     table, path = write_search_outputs(args.out, args.from_params, result, summary)

@@ -145,8 +145,11 @@ def _write_table(path: Path, rows: list[dict[str, Any]]) -> None:
     os.replace(tmp, path)
 
 
-def search_config_from_params(params: Mapping[str, Any], name: str) -> tuple[dict[str, Any], dict[str, list[Any]]]:
-    """The base training config and the grid of search ``name`` of params.yaml's ``searches``.
+def search_config_from_params(
+    params: Mapping[str, Any], name: str
+) -> tuple[dict[str, Any], dict[str, list[Any]], dict[str, Any]]:
+    """The base training config, the grid and the run's own point of search ``name`` of
+    params.yaml's ``searches`` (``used``: the values the study's run gives the grid's keys).
 
     ``searches.<name>``: ``run`` (a run of ``runs``, default ``name``) whose config is the base;
     ``params`` / ``trainer`` / ``data`` merged over that run's sections (a short fixed budget,
@@ -160,7 +163,8 @@ def search_config_from_params(params: Mapping[str, Any], name: str) -> tuple[dic
     if name not in searches:
         raise ValueError(f"unknown search {name!r}; searches in params.yaml: {sorted(searches)}")
     spec = dict(searches[name] or {})
-    config = config_from_params(params, spec.get("run", name))
+    run_config = config_from_params(params, spec.get("run", name))
+    config = copy.deepcopy(run_config)
     config["policy"]["params"] = deep_merge(config["policy"]["params"], spec.get("params") or {})
     config["trainer"] = deep_merge(config["trainer"], spec.get("trainer") or {})
     data = deep_merge(config["data"], spec.get("data") or {})
@@ -176,7 +180,8 @@ def search_config_from_params(params: Mapping[str, Any], name: str) -> tuple[dic
         grid = PAPER_GRIDS[policy]
     elif not isinstance(grid, Mapping):
         raise ValueError(f"search {name!r}: grid must be 'paper' or a mapping of dotted keys to lists, got {grid!r}")
-    return config, {k: list(v) for k, v in dict(grid).items()}
+    grid = {k: list(v) for k, v in dict(grid).items()}
+    return config, grid, point_of(run_config, list(grid))
 
 
 def point_of(config: Mapping[str, Any], keys: Sequence[str]) -> dict[str, Any]:
