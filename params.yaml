@@ -24,7 +24,7 @@ augment:
   out: data/augmented
   results: results/augmentation
   n: 2                      # copies per trajectory; the training data's `augmented_copies` takes 0..n
-  fraction: 0.7             # share of the demonstration files augmented: the stage's time (~13 min here)
+  fraction: 0.4             # share of the demonstration files augmented: the stage's time (~8 min here)
   modes: [object, background]   # copy k paints modes[k % len(modes)]
   # prompts / object_prompts: the text-prompt banks (default: augment/config.py DEFAULT_PROMPTS,
   # e.g. "a wooden cutting board", "blue tiles"; DEFAULT_OBJECT_PROMPTS, e.g. "a red ceramic bowl")
@@ -128,8 +128,9 @@ trainer:
   lr_schedule: cosine
   warmup_steps: 200
   grad_clip_norm: 10.0
-  time_budget_min: 25         # MT-ACT (and MT-ACT without augmentation) train 25 minutes each
-  num_threads: 1              # one thread per process: two busy processes on 2 cores thrash otherwise
+  time_budget_min: 16         # MT-ACT (and MT-ACT without augmentation) train 16 minutes each
+  num_threads: 2              # both cores: 1.55x the samples/s of one thread (nothing else runs during training)
+  val_max_samples: 1000       # the validation pass on 1,000 evenly spaced samples (all 7k: ~1 min)
   eval_every_epochs: 1
   log_every_steps: 50
   seed: 0
@@ -152,37 +153,37 @@ task_sets:
 # Training runs (DVC stage train@<run>): a policy of `policies` plus overrides of its params, the
 # trainer and the training data. Budgets are wall-clock minutes on the 2-core machine.
 runs:
-  mt_act: {policy: mt_act, trainer: {snapshot_minutes: [5, 12]}}   # the universal policy
+  mt_act: {policy: mt_act, trainer: {snapshot_minutes: [4, 10]}}   # the universal policy
   mt_act_noaug: {policy: mt_act, data: {augmented_copies: 0}}
   # baselines (paper: VIL and RT-1 without augmentation, CACTI with its scene augmentations)
-  vil: {policy: vil, data: {augmented_copies: 0}, trainer: {time_budget_min: 6, lr: 3.0e-4}}
-  cacti: {policy: cacti, trainer: {time_budget_min: 6, lr: 3.0e-4}}
-  rt1: {policy: rt1, data: {augmented_copies: 0}, trainer: {time_budget_min: 6}}
-  bet: {policy: bet, data: {augmented_copies: 0}, trainer: {time_budget_min: 6}}
+  vil: {policy: vil, data: {augmented_copies: 0}, trainer: {time_budget_min: 4, lr: 3.0e-4}}
+  cacti: {policy: cacti, trainer: {time_budget_min: 4, lr: 3.0e-4}}
+  rt1: {policy: rt1, data: {augmented_copies: 0}, trainer: {time_budget_min: 4}}
+  bet: {policy: bet, data: {augmented_copies: 0}, trainer: {time_budget_min: 4}}
   # ablations, on the 8 ablation tasks at one short budget (abl_base: chunk 20, FiLM, 2 copies)
-  abl_base: {policy: mt_act, data: {tasks: $ablation}, trainer: {time_budget_min: 3, num_threads: 2}}
-  abl_film_off: {policy: mt_act, params: {film: false}, data: {tasks: $ablation}, trainer: {time_budget_min: 3, num_threads: 2}}
-  abl_chunk10: {policy: mt_act, params: {chunk_size: 10}, data: {tasks: $ablation}, trainer: {time_budget_min: 3, num_threads: 2}}
-  abl_chunk40: {policy: mt_act, params: {chunk_size: 40}, data: {tasks: $ablation}, trainer: {time_budget_min: 3, num_threads: 2}}
-  abl_aug0: {policy: mt_act, data: {tasks: $ablation, augmented_copies: 0}, trainer: {time_budget_min: 3, num_threads: 2}}
-  abl_aug1: {policy: mt_act, data: {tasks: $ablation, augmented_copies: 1}, trainer: {time_budget_min: 3, num_threads: 2}}
+  abl_base: {policy: mt_act, data: {tasks: $ablation}, trainer: {time_budget_min: 3}}
+  abl_film_off: {policy: mt_act, params: {film: false}, data: {tasks: $ablation}, trainer: {time_budget_min: 3}}
+  abl_chunk10: {policy: mt_act, params: {chunk_size: 10}, data: {tasks: $ablation}, trainer: {time_budget_min: 3}}
+  abl_chunk40: {policy: mt_act, params: {chunk_size: 40}, data: {tasks: $ablation}, trainer: {time_budget_min: 3}}
+  abl_aug0: {policy: mt_act, data: {tasks: $ablation, augmented_copies: 0}, trainer: {time_budget_min: 3}}
+  abl_aug1: {policy: mt_act, data: {tasks: $ablation, augmented_copies: 1}, trainer: {time_budget_min: 3}}
   # success against data size (no augmentation; abl_aug0 is the whole data)
   abl_frac25: {policy: mt_act, data: {tasks: $ablation, augmented_copies: 0, trajectory_fraction: 0.25},
-               trainer: {time_budget_min: 3, num_threads: 2}}
+               trainer: {time_budget_min: 3}}
   abl_frac50: {policy: mt_act, data: {tasks: $ablation, augmented_copies: 0, trajectory_fraction: 0.5},
-               trainer: {time_budget_min: 3, num_threads: 2}}
+               trainer: {time_budget_min: 3}}
   # single vs multi-task on Heat Soup: one single-task ACT per task, one policy for the activity
-  sta_flap_open_oven: {policy: single_task_act, data: {tasks: [flap_open_oven]}, trainer: {time_budget_min: 1.5, num_threads: 2}}
-  sta_pick_bowl_table: {policy: single_task_act, data: {tasks: [pick_bowl_table]}, trainer: {time_budget_min: 1.5, num_threads: 2}}
-  sta_slide_in_bowl: {policy: single_task_act, data: {tasks: [slide_in_bowl]}, trainer: {time_budget_min: 1.5, num_threads: 2}}
-  sta_flap_close_oven: {policy: single_task_act, data: {tasks: [flap_close_oven]}, trainer: {time_budget_min: 1.5, num_threads: 2}}
-  heat_soup_multi: {policy: mt_act, data: {tasks: $heat_soup}, trainer: {time_budget_min: 3, num_threads: 2}}
+  sta_flap_open_oven: {policy: single_task_act, data: {tasks: [flap_open_oven]}, trainer: {time_budget_min: 1.5}}
+  sta_pick_bowl_table: {policy: single_task_act, data: {tasks: [pick_bowl_table]}, trainer: {time_budget_min: 1.5}}
+  sta_slide_in_bowl: {policy: single_task_act, data: {tasks: [slide_in_bowl]}, trainer: {time_budget_min: 1.5}}
+  sta_flap_close_oven: {policy: single_task_act, data: {tasks: [flap_close_oven]}, trainer: {time_budget_min: 1.5}}
+  heat_soup_multi: {policy: mt_act, data: {tasks: $heat_soup}, trainer: {time_budget_min: 3}}
 
 # Runs on the plasticity task's data (DVC stage train_plasticity@<run>).
 plasticity_runs:
   # a single-task policy on the augmented new-task data only
   sta_place_toast_oven: {policy: single_task_act, data: {dirs: [data/plasticity, data/plasticity_aug]},
-                         trainer: {time_budget_min: 1.5, num_threads: 2}}
+                         trainer: {time_budget_min: 1.5}}
 
 # Runs that start from another run's weights and normalisation (DVC stage finetune@<run>).
 finetune_runs:
@@ -192,7 +193,7 @@ finetune_runs:
     init_from: mt_act
     data: {dirs: [data/roboset_sim, data/augmented, data/plasticity, data/plasticity_aug],
            trajectory_fraction: 0.1, task_fractions: {place_toast_oven: 1.0}}
-    trainer: {time_budget_min: 3, num_threads: 2, warmup_steps: 0, lr: 5.0e-5}
+    trainer: {time_budget_min: 3, warmup_steps: 0, lr: 5.0e-5}
 
 # The new task's demonstrations (collect + augment, as for the main data).
 plasticity:
@@ -207,9 +208,9 @@ plasticity:
 # the report puts what the search chose beside it (results/search/<name>.json).
 searches:
   rt1: {run: rt1, grid: paper, data: {dirs: [data/roboset_sim], tasks: $ablation},
-        trainer: {max_steps: 60, time_budget_min: null, warmup_steps: 0, num_threads: 2}}
+        trainer: {max_steps: 60, time_budget_min: null, warmup_steps: 0}}
   bet: {run: bet, grid: paper, data: {dirs: [data/roboset_sim], tasks: $ablation},
-        trainer: {max_steps: 60, time_budget_min: null, warmup_steps: 0, num_threads: 2}}
+        trainer: {max_steps: 60, time_budget_min: null, warmup_steps: 0}}
 
 # Rollouts (evaluation/config.py: EvalConfig documents each field).
 evaluation:
@@ -220,17 +221,18 @@ evaluation:
   videos_per_level: 2
 
 # Evaluations (DVC stage eval@<name>, rows in results/evaluation/<name>/): a training run plus
-# options over `evaluation`. Main comparisons: L1 on all 38 tasks, L2 on the activities' tasks.
+# options over `evaluation`. Main comparisons: L1 on all 38 tasks, L2 on the 8 ablation tasks
+# (every activity has at least two of them, so the per-activity table has L2 for each).
 evals:
-  mt_act: {run: mt_act, tasks_by_level: {L2: ["@activities"]}}
-  mt_act_noaug: {run: mt_act_noaug, tasks_by_level: {L2: ["@activities"]}}
-  vil: {run: vil, tasks_by_level: {L2: ["@activities"]}}
-  cacti: {run: cacti, tasks_by_level: {L2: ["@activities"]}}
-  rt1: {run: rt1, tasks_by_level: {L2: ["@activities"]}}
-  bet: {run: bet, tasks_by_level: {L2: ["@activities"]}}
-  # success against training time: the universal policy's weights after 5 and 12 of its 25 minutes
-  mt_act_5min: {run: mt_act, checkpoint: snapshot_5min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
-  mt_act_12min: {run: mt_act, checkpoint: snapshot_12min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
+  mt_act: {run: mt_act, tasks_by_level: {L2: [$ablation]}}
+  mt_act_noaug: {run: mt_act_noaug, tasks_by_level: {L2: [$ablation]}}
+  vil: {run: vil, tasks_by_level: {L2: [$ablation]}}
+  cacti: {run: cacti, tasks_by_level: {L2: [$ablation]}}
+  rt1: {run: rt1, tasks_by_level: {L2: [$ablation]}}
+  bet: {run: bet, tasks_by_level: {L2: [$ablation]}}
+  # success against training time: the universal policy's weights after 4 and 10 of its 16 minutes
+  mt_act_4min: {run: mt_act, checkpoint: snapshot_4min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
+  mt_act_10min: {run: mt_act, checkpoint: snapshot_10min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
   mt_act_robustness: {run: mt_act, levels: [L1], tasks: $heat_soup, episodes: 5,
                       conditions: [none, blocked_1, blocked_2, blocked_3, perturbed], videos_per_level: 1}
   mt_act_activities: {run: mt_act, levels: [L1], tasks: [], activities: all, episodes: 5, videos_per_level: 1}
@@ -266,7 +268,7 @@ report:
   heat_soup: {single_task: [sta_flap_open_oven, sta_pick_bowl_table, sta_slide_in_bowl, sta_flap_close_oven],
               single_activity: heat_soup_multi, universal: mt_act}
   hyperparameter_runs: [mt_act, rt1]
-  training_time: {5: mt_act_5min, 12: mt_act_12min, 25: mt_act}     # minutes -> eval (L1)
+  training_time: {4: mt_act_4min, 10: mt_act_10min, 16: mt_act}     # minutes -> eval (L1)
   data_size: {0.25: abl_frac25, 0.5: abl_frac50, 1.0: abl_aug0}      # trajectory fraction -> eval (L1)
   time_budget_min: 180        # the issue's budget for the whole default study on 2 cores
 
@@ -303,8 +305,8 @@ profiles:
       abl_aug1: {episodes: 1}
       abl_frac25: {episodes: 1}
       abl_frac50: {episodes: 1}
-      mt_act_5min: {episodes: 1, checkpoint: snapshot_1e-06min.pt}
-      mt_act_12min: {episodes: 1, checkpoint: snapshot_2e-06min.pt}
+      mt_act_4min: {episodes: 1, checkpoint: snapshot_1e-06min.pt}
+      mt_act_10min: {episodes: 1, checkpoint: snapshot_2e-06min.pt}
     policies:
       mt_act: {image_hw: [40, 72], backbone_widths: [8, 8, 16, 16], dim_model: 32, dim_feedforward: 64,
                n_heads: 2, n_encoder_layers: 1, n_decoder_layers: 1, n_vae_encoder_layers: 1}

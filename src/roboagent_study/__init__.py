@@ -6,6 +6,9 @@ import os as _os
 _os.environ.setdefault("MUJOCO_GL", "egl")
 if _os.environ["MUJOCO_GL"] == "egl":
     _os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+# Mesa's llvmpipe renders in the calling thread: the study's processes already fill the cores,
+# and its own render threads only add hand-offs (19.5 vs 24.3 ms per 4-camera frame measured).
+_os.environ.setdefault("LP_NUM_THREADS", "0")
 
 __version__ = "0.1.0"
 

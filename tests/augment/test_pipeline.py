@@ -162,6 +162,23 @@ def test_runner_writes_marked_copies_resumes_and_skips_augmented(recorded, tmp_p
     assert empty.written == [] and not (tmp_path / "none").exists()
 
 
+def test_copies_of_a_recollected_demonstration_are_painted_again(recorded, tmp_path):
+    trial, _ = recorded
+    first = trial.slice_steps(0, 5)
+    first.attrs.pop(ATTR_TRAJECTORY_ID)
+    src_root, out_root = tmp_path / "in", tmp_path / "out"
+    src = write_trials(src_root / "act" / "Pick_Butter" / "scene_1" / "demo.h5", [first], {"task_name": "pick_butter"})
+    cfg = AugmentConfig(n=1, workers=1)
+    assert len(augment_dataset(src_root, out_root, cfg, progress=False).written) == 1
+    assert augment_dataset(src_root, out_root, cfg, progress=False).written == []   # unchanged: kept
+    again = trial.slice_steps(1, 6)   # same name and length, another demonstration
+    again.attrs.pop(ATTR_TRAJECTORY_ID)
+    write_trials(src, [again], {"task_name": "pick_butter"})
+    redone = augment_dataset(src_root, out_root, cfg, progress=False)
+    assert redone.written == [output_path(src, src_root, out_root, cfg, 0)]
+    assert read_trial(redone.written[0]).qp_arm.tobytes() == again.qp_arm.tobytes()
+
+
 def test_trials_without_depth_are_augmented_too(recorded, backends, cfg):
     """Without depth the robot mask skips the occlusion test, the object is grown from the
     prompt pixel and background choices are matched in the image."""

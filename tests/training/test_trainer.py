@@ -1,4 +1,5 @@
 import csv
+import math
 
 import pytest
 import torch
@@ -123,3 +124,55 @@ def test_snapshots_keep_the_weights_at_the_given_minutes(make_tiny_policy, datas
     assert not (tmp_path / "snapshot_600min.pt").exists()
     with pytest.raises(ValueError, match="snapshot_minutes must be > 0"):
         tiny_trainer_config(snapshot_minutes=[0])
+
+
+def test_cosine_follows_the_time_budget_when_it_ends_the_run_first(make_tiny_policy, datasets,
+                                                                     tiny_trainer_config, tmp_path):
+    train, val = datasets
+    cfg = tiny_trainer_config(epochs=1000, warmup_steps=0, min_lr_ratio=0.0, time_budget_min=10.0)
+    trainer = Trainer(make_tiny_policy(), train, val, cfg, tmp_path)
+    factor = trainer.scheduler.lr_lambdas[0]
+    assert factor(1) == pytest.approx(1.0, abs=1e-4)  # no time spent, step 1 of 3,000
+    trainer._budget_clock = 300.0  # half the budget: the cosine is half-way down
+    assert factor(1) == pytest.approx(0.5, abs=1e-3)
+    trainer._budget_clock = 600.0
+    assert factor(1) == pytest.approx(0.0, abs=1e-9)
+    # Without a budget the steps alone decide.
+    plain = Trainer(make_tiny_policy(), train, val, tiny_trainer_config(epochs=2, warmup_steps=0),
+                    tmp_path / "plain")
+    assert plain.scheduler.lr_lambdas[0](3) == pytest.approx(0.5, abs=1e-9)  # step 3 of 6
+
+
+def test_time_budgeted_run_ends_at_the_minimum_lr(make_tiny_policy, datasets, tiny_trainer_config, tmp_path):
+    train, val = datasets
+
+    class Clock(Trainer):  # one budget minute per step: the cosine reaches 0 at step 4
+        def _out_of_time(self):
+            self._budget_clock = 60.0 * self.global_step
+            return self.global_step >= 4
+
+    cfg = tiny_trainer_config(epochs=1000, warmup_steps=0, time_budget_min=4.0)
+    result = Clock(make_tiny_policy(), train, val, cfg, tmp_path).fit()
+    assert result.stop_reason == "time_budget" and result.global_step == 4
+    lrs = [float(r["lr"]) for r in _rows(tmp_path) if not r["val_loss"]]
+    assert lrs[0] == pytest.approx(1e-3) and lrs[-1] == pytest.approx(1e-3 * 0.5 * (1 + math.cos(math.pi * 0.75)))
+    assert lrs == sorted(lrs, reverse=True)
+
+
+def test_validation_is_capped_to_evenly_spaced_samples(make_tiny_policy, tiny_trainer_config, tmp_path):
+    train = SyntheticChunkDataset(n_samples=10, chunk_size=5, seed=0)
+    seen = []
+
+    class Counting(SyntheticChunkDataset):
+        def __getitem__(self, i):
+            seen.append(i)
+            return super().__getitem__(i)
+
+    val = Counting(n_samples=9, chunk_size=5, seed=1)
+    trainer = Trainer(make_tiny_policy(), train, val, tiny_trainer_config(val_max_samples=3), tmp_path)
+    seen.clear()
+    capped = trainer.validate()
+    assert sorted(seen) == [0, 4, 8]
+    assert trainer.validate() == capped  # the same samples every time
+    with pytest.raises(ValueError, match="val_max_samples must be >= 1"):
+        tiny_trainer_config(val_max_samples=0)

@@ -36,6 +36,9 @@ from .config import AugmentConfig
 from .pipeline import ATTR_COPY, Backends, analyse_trial, augment_copy, make_backends
 
 ATTR_SOURCE_FILE = "augment_source_file"
+#: The source file's SHA-1: a kept copy must have been painted from this very demonstration
+#: (re-collected demonstrations under the same names make every old copy stale).
+ATTR_SOURCE_SHA1 = "augment_source_sha1"
 SETTINGS_FILE = "augment_settings.json"
 #: Settings that do not change how an output is painted (``fraction`` and ``n`` choose which
 #: files and copies exist; copy k is painted from the seed, the trajectory and k alone).
@@ -80,6 +83,7 @@ class FileJob:
     source: Path
     relative: str
     outputs: dict[int, Path]
+    source_sha1: str = ""
 
 
 @dataclass
@@ -114,12 +118,23 @@ def output_path(source: Path, in_root: Path, out_root: Path, cfg: AugmentConfig,
     return out_root / rel.parent / f"{source.stem}{cfg.suffix}{copy:02d}.h5"
 
 
-def is_complete(path: Path, num_trials: int) -> bool:
-    """An output that exists, opens, and holds ``num_trials`` trials."""
+def file_sha1(path: Path) -> str:
+    digest = hashlib.sha1()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def is_complete(path: Path, num_trials: int, source_sha1: str | None = None) -> bool:
+    """An output that exists, opens, holds ``num_trials`` trials and (given ``source_sha1``)
+    was painted from the source file with that digest."""
     if not path.is_file():
         return False
     try:
         with h5py.File(path, "r") as f:
+            if source_sha1 is not None and f.attrs.get(ATTR_SOURCE_SHA1) != source_sha1:
+                return False
             return len(list_trials(f)) == num_trials
     except OSError:
         return False
@@ -148,10 +163,11 @@ def plan_jobs(in_root: str | os.PathLike, out_root: str | os.PathLike,
         outs = {c: output_path(f, in_root, out_root, cfg, c) for c in range(cfg.n)}
         for c in range(cfg.n, 100):  # copies beyond n (from a run with a larger n) go
             output_path(f, in_root, out_root, cfg, c).unlink(missing_ok=True)
-        todo = {c: p for c, p in outs.items() if cfg.overwrite or not is_complete(p, k)}
+        sha1 = file_sha1(f)
+        todo = {c: p for c, p in outs.items() if cfg.overwrite or not is_complete(p, k, sha1)}
         if todo:
             rel = f.relative_to(in_root).as_posix() if in_root.is_dir() else f.name
-            jobs.append(FileJob(f, rel, todo))
+            jobs.append(FileJob(f, rel, todo, sha1))
         elif outs:
             skipped += 1
     return jobs, len(files), skipped
@@ -170,7 +186,8 @@ def augment_file(job: FileJob, cfg: AugmentConfig, backends: Backends) -> dict:
     for copy, path in sorted(job.outputs.items()):
         out = [augment_copy(trial, an, backends, cfg, traj_id, copy).trial for traj_id, trial, an in analyses]
         frames += sum(t.num_steps for t in out)
-        attrs = {**file_attrs, ATTR_AUGMENTED: True, ATTR_COPY: int(copy), ATTR_SOURCE_FILE: job.relative}
+        attrs = {**file_attrs, ATTR_AUGMENTED: True, ATTR_COPY: int(copy), ATTR_SOURCE_FILE: job.relative,
+                 ATTR_SOURCE_SHA1: job.source_sha1 or file_sha1(job.source)}
         written.append(write_trials(path, out, attrs))
     return {"written": written, "trials": len(named), "frames": frames}
 

@@ -18,6 +18,13 @@ from ..sim.ik import top_down_quat
 from ..sim.world import KitchenWorld
 
 DT = 0.2  # seconds per control step (5 Hz)
+#: The most any joint target moves in one control step (rad; 1.75 rad/s, under the Panda's
+#: 2.1-2.6 rad/s). Near a singularity a small hand motion can ask for a large joint motion; a
+#: target jumping further is approached over several steps, so the arm never swings (and never
+#: shakes a held object loose).
+MAX_JOINT_STEP = 0.35
+#: Steps spent approaching one target before the plan moves on to the next (never stalls).
+MAX_APPROACH_STEPS = 6
 
 
 @dataclass
@@ -106,6 +113,8 @@ class Expert:
         self.pos_cmd, self.quat_cmd = pos, quat
         self.done = False
         self.ik_error = 0.0
+        self._pending: tuple | None = None   # a target still being approached (MAX_JOINT_STEP)
+        self._approach = 0
 
     def _segment_steps(self, seg) -> Iterator[tuple[np.ndarray, np.ndarray, float]]:
         style = self.ctx.style
@@ -138,7 +147,7 @@ class Expert:
                 yield self.pos_cmd, self.quat_cmd, self.grip_cmd
 
     def act(self) -> np.ndarray:
-        while True:
+        while self._pending is None:
             if self._steps is None:
                 try:
                     seg = next(self._segments)
@@ -147,12 +156,18 @@ class Expert:
                     return np.concatenate([self.q_cmd, [self.grip_cmd]])
                 self._steps = self._segment_steps(seg)
             try:
-                pos, quat, grip = next(self._steps)
-                break
+                self._pending = next(self._steps)
             except StopIteration:
                 self._steps = None
+        pos, quat, grip = self._pending
         q, err = self.ik.solve(pos, quat, self.q_cmd)
-        self.ik_error = max(self.ik_error, err)
+        jump = float(np.abs(q - self.q_cmd).max())
+        if jump > MAX_JOINT_STEP:   # part of the way now, the same target next step
+            q = self.q_cmd + (q - self.q_cmd) * (MAX_JOINT_STEP / jump)
+            self._approach += 1
+        if jump <= MAX_JOINT_STEP or self._approach >= MAX_APPROACH_STEPS:   # reached, or move on
+            self._pending, self._approach = None, 0
+            self.ik_error = max(self.ik_error, err)
         self.q_cmd, self.grip_cmd = q, float(grip)
         self.pos_cmd, self.quat_cmd = np.asarray(pos, float), np.asarray(quat, float)
         return np.concatenate([q, [grip]])

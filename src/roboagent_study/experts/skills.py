@@ -149,7 +149,8 @@ def grasp_pose(ctx: ExpertContext, obj: str) -> tuple[np.ndarray, float, float]:
     return pos, yaw, pitch
 
 
-def pick(ctx: ExpertContext, obj: str, lift: float = 0.10, opening: float = OPEN) -> Iterator:
+def pick(ctx: ExpertContext, obj: str, lift: float = 0.10, opening: float = OPEN,
+         final_speed: float = 0.1) -> Iterator:
     pos, yaw, pitch = grasp_pose(ctx, obj)
     axis = _axis(yaw, pitch)
     approach = ctx.style.approach
@@ -161,7 +162,7 @@ def pick(ctx: ExpertContext, obj: str, lift: float = 0.10, opening: float = OPEN
     pre = pos - axis * approach + _jit(ctx)
     yield from transit(ctx, pre + UP * 0.03, yaw, opening, pitch, 0.25)  # above the object, open
     yield Move(pre, yaw, opening, 0.2, pitch)                 # pre-grasp, on the approach axis
-    yield Move(pos, yaw, opening, 0.1, pitch)                 # fingers around the grasp point
+    yield Move(pos, yaw, opening, final_speed, pitch)         # fingers around the grasp point
     yield Grip(CLOSED, 3)                                     # close
     yield Move(pos + UP * lift, yaw, CLOSED, 0.12, pitch)     # lift
 
@@ -292,8 +293,9 @@ def plan_for(task: Task):
         return plunge
     if s == "Pick":
         if o == "teabag":
-            return lambda ctx: pick(ctx, o, lift=0.12, opening=0.58)
-        lift = 0.015 if task.name == "pick_bowl_oven" else 0.10
+            # slowly into the jar: a fingertip that lags sideways lands on the small teabag
+            return lambda ctx: pick(ctx, o, lift=0.12, opening=0.58, final_speed=0.05)
+        lift = 0.025 if task.name == "pick_bowl_oven" else 0.10   # under the oven top; clears 1 cm with sag
         return lambda ctx: pick(ctx, o, lift=lift)
     if s == "Uncap":
         return lambda ctx: pick(ctx, o, lift=0.10)

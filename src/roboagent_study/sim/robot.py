@@ -64,6 +64,11 @@ def panda_spec() -> mujoco.MjSpec:
         if act.name in FINGER_ACTUATORS:
             act.gainprm[0] = 2000.0
             act.biasprm[1] = -2000.0
+    # Harder fingertip contacts (impedance 0.95-0.99, MuJoCo's default 0.9-0.95): a soft pinch
+    # lets a held object creep along the pads under its own weight until it drops.
+    for geom in spec.geoms:
+        if geom.classname.name == "panda_finger" and geom.contype:
+            geom.solimp = [0.95, 0.99, 0.001, 0.5, 2.0]
     return spec
 
 

@@ -367,9 +367,27 @@ def record_start(world, state: dict) -> dict:
     return state
 
 
-def _bowl_on_table(world, rng, jitter, center=(0.52, 0.0)):
-    # lug roughly towards the robot, as a person sets a bowl down
-    world.place("bowl", table_spot(world, rng, jitter, center, (0.03, 0.04)), np.pi + _u(rng, jitter, 0.5))
+#: How far each open fingertip reaches across from a grasp point (m).
+FINGER_REACH = 0.05
+
+
+def fingertips_clear(world: KitchenWorld, obj: str) -> bool:
+    """Whether both open fingertips, around ``obj``'s grasp point, clear every fixture."""
+    site, _, yaw_off = GRASPS[obj]
+    yaw = world.obj_yaw(obj) + yaw_off
+    across = np.array([np.sin(yaw), -np.cos(yaw)])   # the fingers' closing axis
+    grasp = world.site_pos(site)[:2]
+    return not any(_in_fixture(world, *(grasp + k * FINGER_REACH * across), 0.01) for k in (-1, 1))
+
+
+def _bowl_on_table(world, rng, jitter, center=(0.52, 0.0), tries: int = 20):
+    # Lug roughly towards the robot, as a person sets a bowl down, where the fingers that take it
+    # by the lug clear the fixtures (a lug turned towards the cabinet put a finger on its top).
+    for _ in range(tries):
+        world.place("bowl", table_spot(world, rng, jitter, center, (0.03, 0.04)), np.pi + _u(rng, jitter, 0.5))
+        world.forward()
+        if fingertips_clear(world, "bowl"):
+            return
 
 
 def _bowl_in_oven(world, rng, jitter):
@@ -459,20 +477,32 @@ def bowl_setup(where: str, held: bool, oven_open=True, drawer_open=False):
     return setup
 
 
+#: Height of a lid's origin lying on the table (m).
+LID_REST_Z = 0.009
+
+
 def _jar_and_mug(world, rng, jitter, jar_lid_on=True, mug_lid_on=False, teabag="jar", lid_on_table=None,
                  mug=True):
     jar = table_spot(world, rng, jitter, (0.38, 0.12), (0.015, 0.015))
     world.place("jar", jar, _u(rng, jitter, 0.3))
     if mug:
-        mug = table_spot(world, rng, jitter, (0.45, -0.15), (0.015, 0.015))
-        world.place("mug", mug, _u(rng, jitter, 0.3))
+        for _ in range(20):   # clear of the oven: the wrist reaching into the mug must not hit its door
+            spot = table_spot(world, rng, jitter, (0.42, -0.15), (0.015, 0.015))
+            if not _in_fixture(world, spot[0], spot[1], 0.06):
+                break
+        world.place("mug", spot, _u(rng, jitter, 0.3))
     world.forward()
     if jar_lid_on:
         world.place("jar_lid", container_rim(world, "jar") + np.array([0, 0, 0.001]), world.obj_yaw("jar"))
     if mug_lid_on:
         world.place("mug_lid", container_rim(world, "mug") + np.array([0, 0, 0.001]), world.obj_yaw("mug"))
-    if lid_on_table:
-        world.place(lid_on_table, table_spot(world, rng, jitter, (0.30, -0.03), (0.01, 0.015)), _u(rng, jitter, 0.5))
+    if lid_on_table:   # clear of the jar (an overlap pops the lid into the air) and at its resting height
+        jar_xy = world.obj_pos("jar")[:2]
+        for _ in range(20):
+            spot = table_spot(world, rng, jitter, (0.30, -0.03), (0.01, 0.015))
+            if np.linalg.norm(spot[:2] - jar_xy) > FOOTPRINT["jar"] + FOOTPRINT[lid_on_table]:
+                break
+        world.place(lid_on_table, spot + np.array([0.0, 0.0, LID_REST_Z]), _u(rng, jitter, 0.5))
     if teabag == "jar":
         # (within 7 mm of the jar's centre: further out a finger lands on the jar's wall)
         world.place("teabag", jar + np.array([_u(rng, jitter, 0.007), _u(rng, jitter, 0.007), 0.009]),

@@ -136,6 +136,9 @@ class KitchenWorld:
 
     # --- objects --------------------------------------------------------------------------
     def park_all(self) -> None:
+        """Start a fresh episode: every velocity, warm start and contact of the last one cleared
+        (an episode's physics never depends on what ran before it), every object parked."""
+        mujoco.mj_resetData(self.model, self.data)
         for o in OBJECTS:
             self.park(o)
 

@@ -22,7 +22,7 @@ import math
 import os
 import random
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 import torch
 import torch.distributed as dist
-from torch.utils.data import DataLoader, Dataset, DistributedSampler, Sampler, default_collate
+from torch.utils.data import DataLoader, Dataset, DistributedSampler, Sampler, Subset, default_collate
 from tqdm.auto import tqdm
 
 from roboagent_study.policies.base import QPOS, Policy, config_from_dict, config_to_dict
@@ -69,13 +69,16 @@ class TrainerConfig:
         first ends the run.
     batch_size: global batch size, split across DDP processes (paper table: 8; release: 64).
     val_batch_size: batch size of the validation pass (None: batch_size).
+    val_max_samples: validate on at most this many samples, evenly spaced over the validation
+        set and the same ones every time (None: all of it; a 7k-sample pass costs ~1 min on CPU).
     lr: AdamW learning rate (paper: 1e-5).
     backbone_lr: learning rate of the policy's ``backbone_parameters()`` (None: lr).
     weight_decay: AdamW weight decay (release: 1e-4), on every parameter as in the release.
     grad_clip_norm: clip the global gradient norm to this (None: no clipping; the release does
         not clip, 10 is LeRobot's default and only bites on rare spikes).
     lr_schedule: "constant" (the release) or "cosine" (decay to ``min_lr_ratio * lr`` at the
-        last step), both after ``warmup_steps`` of linear warm-up.
+        run's end: its last step or, under ``time_budget_min``, the end of the budget, whichever
+        comes first), both after ``warmup_steps`` of linear warm-up.
     warmup_steps: optimizer steps of linear warm-up from 0.
     min_lr_ratio: the cosine schedule's final learning rate as a fraction of lr.
     num_workers: DataLoader worker processes per training process.
@@ -97,6 +100,7 @@ class TrainerConfig:
     max_steps: int | None = None
     batch_size: int = 8
     val_batch_size: int | None = None
+    val_max_samples: int | None = None
     lr: float = 1e-5
     backbone_lr: float | None = None
     weight_decay: float = 1e-4
@@ -129,6 +133,8 @@ class TrainerConfig:
         need(self.batch_size >= 1, f"batch_size must be >= 1, got {self.batch_size}")
         need(self.val_batch_size is None or self.val_batch_size >= 1,
              f"val_batch_size must be >= 1 or null, got {self.val_batch_size}")
+        need(self.val_max_samples is None or self.val_max_samples >= 1,
+             f"val_max_samples must be >= 1 or null, got {self.val_max_samples}")
         need(self.lr > 0, f"lr must be > 0, got {self.lr}")
         need(self.backbone_lr is None or self.backbone_lr >= 0, f"backbone_lr must be >= 0, got {self.backbone_lr}")
         need(self.weight_decay >= 0, f"weight_decay must be >= 0, got {self.weight_decay}")
@@ -189,13 +195,20 @@ class _SkipSampler(Sampler):
         return max(0, len(self.sampler) - self.skip)
 
 
-def _lr_lambda(schedule: str, warmup: int, total: int, min_ratio: float):
+def _lr_lambda(schedule: str, warmup: int, total: int, min_ratio: float,
+               time_progress: Callable[[], float] | None = None):
+    """The learning-rate factor after ``step`` optimizer steps. The cosine follows the run's
+    progress: steps over ``total`` or, when ``time_progress`` is given (the share of a time
+    budget spent), whichever of the two is further along."""
     def factor(step: int) -> float:  # step = optimizer steps taken so far
         if warmup and step < warmup:
             return (step + 1) / warmup
         if schedule == "constant":
             return 1.0
-        progress = min(1.0, (step - warmup) / max(1, total - warmup))
+        progress = (step - warmup) / max(1, total - warmup)
+        if time_progress is not None:
+            progress = max(progress, time_progress())
+        progress = min(1.0, progress)
         return min_ratio + (1 - min_ratio) * 0.5 * (1 + math.cos(math.pi * progress))
 
     return factor
@@ -288,9 +301,11 @@ class Trainer:
         if bb:
             groups.append({"params": bb, "lr": cfg.backbone_lr if cfg.backbone_lr is not None else cfg.lr})
         self.optimizer = torch.optim.AdamW(groups, lr=cfg.lr, weight_decay=cfg.weight_decay)
+        self._budget_clock = 0.0  # wall seconds the cosine follows under a time budget
         self.scheduler = torch.optim.lr_scheduler.LambdaLR(
             self.optimizer,
-            _lr_lambda(cfg.lr_schedule, cfg.warmup_steps, self.total_steps, cfg.min_lr_ratio),
+            _lr_lambda(cfg.lr_schedule, cfg.warmup_steps, self.total_steps, cfg.min_lr_ratio,
+                       self._budget_spent if cfg.time_budget_min else None),
         )
 
         self.model: torch.nn.Module = policy
@@ -315,6 +330,7 @@ class Trainer:
         elif self.dist.main:
             self.run_dir.mkdir(parents=True, exist_ok=True)
             (self.run_dir / METRICS).unlink(missing_ok=True)
+        self._budget_clock = self.wall_s
         if not (resume and last.exists()):
             # Data-fitted state (BeT's action clusters) on a fresh run; a resumed run has it in
             # its checkpoint. Every rank fits on the whole training set with the policy's own
@@ -458,15 +474,21 @@ class Trainer:
     def _wall(self, t0: float, offset: float) -> float:
         return offset + time.monotonic() - t0
 
+    def _budget_spent(self) -> float:
+        """Share of the time budget used, by the clock ``_out_of_time`` last read (rank 0's
+        under DDP, so every rank's learning rate is the same)."""
+        return self._budget_clock / (self.cfg.time_budget_min * 60.0)
+
     def _out_of_time(self) -> bool:
         """True once the time budget is spent (all ranks agree: rank 0's clock decides)."""
-        budget = self.cfg.time_budget_min
-        flag = budget is not None and self.wall_s >= budget * 60.0
+        clock = self.wall_s
         if self.dist.world_size > 1:
-            t = torch.tensor([int(flag)], dtype=torch.int64)
+            t = torch.tensor([clock], dtype=torch.float64)
             dist.broadcast(t, src=0)
-            flag = bool(t.item())
-        return flag
+            clock = float(t.item())
+        self._budget_clock = clock
+        budget = self.cfg.time_budget_min
+        return budget is not None and clock >= budget * 60.0
 
     @torch.no_grad()
     def validate(self) -> float | None:
@@ -475,6 +497,9 @@ class Trainer:
         ds = self.val_dataset
         if ds is None or len(ds) == 0:
             return None
+        cap = self.cfg.val_max_samples
+        if cap is not None and len(ds) > cap:
+            ds = Subset(ds, np.linspace(0, len(ds) - 1, cap).round().astype(int).tolist())
         sampler = DistributedSampler(ds, num_replicas=self.dist.world_size, rank=self.dist.rank, shuffle=False)
         loader = DataLoader(ds, batch_size=self.rank_val_batch, sampler=sampler, num_workers=self.cfg.num_workers)
         was_training = self.policy.training
