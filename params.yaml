@@ -160,24 +160,25 @@ runs:
   cacti: {policy: cacti, trainer: {time_budget_min: 4, lr: 3.0e-4}}
   rt1: {policy: rt1, data: {augmented_copies: 0}, trainer: {time_budget_min: 4}}
   bet: {policy: bet, data: {augmented_copies: 0}, trainer: {time_budget_min: 4}}
-  # ablations, on the 8 ablation tasks at one short budget (abl_base: chunk 20, FiLM, 2 copies)
-  abl_base: {policy: mt_act, data: {tasks: $ablation}, trainer: {time_budget_min: 3}}
-  abl_film_off: {policy: mt_act, params: {film: false}, data: {tasks: $ablation}, trainer: {time_budget_min: 3}}
-  abl_chunk10: {policy: mt_act, params: {chunk_size: 10}, data: {tasks: $ablation}, trainer: {time_budget_min: 3}}
-  abl_chunk40: {policy: mt_act, params: {chunk_size: 40}, data: {tasks: $ablation}, trainer: {time_budget_min: 3}}
-  abl_aug0: {policy: mt_act, data: {tasks: $ablation, augmented_copies: 0}, trainer: {time_budget_min: 3}}
-  abl_aug1: {policy: mt_act, data: {tasks: $ablation, augmented_copies: 1}, trainer: {time_budget_min: 3}}
+  # ablations, on the 8 ablation tasks at one short budget (abl_base: chunk 20, FiLM, 2 copies): 2 min
+  # each keeps the whole study inside the 180-min budget (3 min: 235 min with the old settings)
+  abl_base: {policy: mt_act, data: {tasks: $ablation}, trainer: {time_budget_min: 2}}
+  abl_film_off: {policy: mt_act, params: {film: false}, data: {tasks: $ablation}, trainer: {time_budget_min: 2}}
+  abl_chunk10: {policy: mt_act, params: {chunk_size: 10}, data: {tasks: $ablation}, trainer: {time_budget_min: 2}}
+  abl_chunk40: {policy: mt_act, params: {chunk_size: 40}, data: {tasks: $ablation}, trainer: {time_budget_min: 2}}
+  abl_aug0: {policy: mt_act, data: {tasks: $ablation, augmented_copies: 0}, trainer: {time_budget_min: 2}}
+  abl_aug1: {policy: mt_act, data: {tasks: $ablation, augmented_copies: 1}, trainer: {time_budget_min: 2}}
   # success against data size (no augmentation; abl_aug0 is the whole data)
   abl_frac25: {policy: mt_act, data: {tasks: $ablation, augmented_copies: 0, trajectory_fraction: 0.25},
-               trainer: {time_budget_min: 3}}
+               trainer: {time_budget_min: 2}}
   abl_frac50: {policy: mt_act, data: {tasks: $ablation, augmented_copies: 0, trajectory_fraction: 0.5},
-               trainer: {time_budget_min: 3}}
+               trainer: {time_budget_min: 2}}
   # single vs multi-task on Heat Soup: one single-task ACT per task, one policy for the activity
   sta_flap_open_oven: {policy: single_task_act, data: {tasks: [flap_open_oven]}, trainer: {time_budget_min: 1.5}}
   sta_pick_bowl_table: {policy: single_task_act, data: {tasks: [pick_bowl_table]}, trainer: {time_budget_min: 1.5}}
   sta_slide_in_bowl: {policy: single_task_act, data: {tasks: [slide_in_bowl]}, trainer: {time_budget_min: 1.5}}
   sta_flap_close_oven: {policy: single_task_act, data: {tasks: [flap_close_oven]}, trainer: {time_budget_min: 1.5}}
-  heat_soup_multi: {policy: mt_act, data: {tasks: $heat_soup}, trainer: {time_budget_min: 3}}
+  heat_soup_multi: {policy: mt_act, data: {tasks: $heat_soup}, trainer: {time_budget_min: 2}}
 
 # Runs on the plasticity task's data (DVC stage train_plasticity@<run>).
 plasticity_runs:
@@ -193,7 +194,7 @@ finetune_runs:
     init_from: mt_act
     data: {dirs: [data/roboset_sim, data/augmented, data/plasticity, data/plasticity_aug],
            trajectory_fraction: 0.1, task_fractions: {place_toast_oven: 1.0}}
-    trainer: {time_budget_min: 3, warmup_steps: 0, lr: 5.0e-5}
+    trainer: {time_budget_min: 2, warmup_steps: 0, lr: 5.0e-5}
 
 # The new task's demonstrations (collect + augment, as for the main data).
 plasticity:
@@ -208,9 +209,9 @@ plasticity:
 # the report puts what the search chose beside it (results/search/<name>.json).
 searches:
   rt1: {run: rt1, grid: paper, data: {dirs: [data/roboset_sim], tasks: $ablation},
-        trainer: {max_steps: 60, time_budget_min: null, warmup_steps: 0}}
+        trainer: {max_steps: 40, time_budget_min: null, warmup_steps: 0}}
   bet: {run: bet, grid: paper, data: {dirs: [data/roboset_sim], tasks: $ablation},
-        trainer: {max_steps: 60, time_budget_min: null, warmup_steps: 0}}
+        trainer: {max_steps: 40, time_budget_min: null, warmup_steps: 0}}
 
 # Rollouts (evaluation/config.py: EvalConfig documents each field).
 evaluation:
