@@ -209,10 +209,20 @@ def place_on_table(ctx, obj) -> Iterator:
     yield from place(ctx, obj, target)
 
 
+#: How far (rad) the bowl's lug may point off straight out of the drawer's tray.
+BOWL_LUG_TOLERANCE = 0.3
+
+
 def place_in_drawer(ctx, obj) -> Iterator:
     w = ctx.world
     spot = drawer_exposed_spot(w, w.joint("drawer_slide"), ctx.rng, 0.5)
-    yaw = np.pi if obj == "bowl" else None   # the bowl's lug must point out of the tray (+x is the rear)
+    yaw = None
+    if obj == "bowl":
+        # The lug must point out of the tray (+x is the rear), within BOWL_LUG_TOLERANCE of
+        # straight out: turning a bowl held at an angle all the way round while carrying it to
+        # the far drawer pins the wrist at its limit and the arm swings onto another branch.
+        off = wrap(w.obj_yaw("bowl") - np.pi)
+        yaw = np.pi + float(np.clip(off, -BOWL_LUG_TOLERANCE, BOWL_LUG_TOLERANCE))
     yield from place(ctx, obj, spot, target_obj_yaw=yaw, approach_height=0.08)
 
 

@@ -527,7 +527,9 @@ def cleaning_setup(held=None):
     def setup(world, rng, jitter):
         # (the mug would stand where the open oven door lies: tea is over, it has been put away)
         _jar_and_mug(world, rng, jitter, jar_lid_on=False, teabag="none", lid_on_table="jar_lid", mug=False)
-        set_drawer(world, float(rng.choice([-1, 1])) * (DRAWER_TRAVEL - 0.01))
+        # Left open towards the robot's left: opened the other way, its front would stand 1 cm
+        # behind the jar, with no room for a hand to push the handle between them.
+        set_drawer(world, DRAWER_TRAVEL - 0.01)
         set_door(world, OVEN_DOOR_OPEN - abs(_u(rng, jitter, 0.1)))
         world.place("towel", oven_point(world, -0.07 + _u(rng, jitter, 0.015), _u(rng, jitter, 0.04), OVEN_TOP_Z),
                     np.pi / 2 + _u(rng, jitter, 0.3))
