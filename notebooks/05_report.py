@@ -13,13 +13,13 @@ params_file = "params.yaml"
 # %%
 from pathlib import Path
 
-from roboagent_study.analysis import report, study, study_figs
+from roboagent_study.analysis import claims, report, study, study_figs
 from roboagent_study.analysis.dataset_figs import save_figure, save_table
 from roboagent_study.params import load_params
 from roboagent_study.reference import paper_numbers
 
 params = load_params(params_file, scale)
-config = study.ReportConfig.from_dict(params["report"])
+config = report.ReportConfig.from_dict(params["report"])
 out = Path(config.out)
 paper = paper_numbers()
 
@@ -42,15 +42,17 @@ tables["run_times"] = study.stage_times(
 tables["training_times"] = training
 tables["hyperparameters"] = study.hyperparameter_table(params, config.hyperparameter_runs, paper["hyperparameters"],
                                                        training)
+tables["budgets"] = study.budget_table(params, training)
 tables["evaluations"]
 
 # %% [markdown]
 # ## Claims and their verdicts
 
 # %%
-verdicts = report.judge_claims(tables, config, paper)
-tables["claims"] = report.claims_table(verdicts)
-tables["paper_vs_ours"] = report.paper_vs_ours(verdicts)
+verdicts = claims.judge_claims(tables, config, paper, rows)
+tables["claims"] = claims.claims_table(verdicts)
+tables["paper_vs_ours"] = claims.paper_vs_ours(verdicts)
+tables["power"] = claims.power_table(verdicts)
 tables["claims"][["claim", "verdict", "parts"]]
 
 # %% [markdown]

@@ -1,4 +1,4 @@
-"""Claim verdicts and REPORT.md (analysis.report) on hand-made episode rows."""
+"""Claim verdicts (analysis.claims) and REPORT.md (analysis.report) on hand-made episode rows."""
 
 import dataclasses
 import math
@@ -6,15 +6,20 @@ import math
 import pandas as pd
 import pytest
 
-from roboagent_study.analysis import report, study
-from roboagent_study.analysis.report import FAILS, HOLDS, NOT_EVALUATED, PARTLY, Rate
+from roboagent_study.analysis import claims, report, stats, study
+from roboagent_study.analysis.claims import FAILS, HOLDS, INCONCLUSIVE, NOT_EVALUABLE, NOT_EVALUATED, PARTLY
+from roboagent_study.analysis.stats import Rate
 from roboagent_study.evaluation.metrics import wilson_interval
 from roboagent_study.reference import paper_numbers
 from roboagent_study.sim.tasks import ACTIVITIES, TASKS
 
 PAPER = paper_numbers()
+# The reference facts state the 40-point margin of outperform_unseen only in its text; until they
+# carry it as a value (the claim is then "not evaluated"), the tests give it.
+PAPER["claims"] = [{**c, "values": {"margin": 0.40}} if c["id"] == "outperform_unseen" and not c.get("values") else c
+                   for c in PAPER["claims"]]
 CLAIM_IDS = [c["id"] for c in PAPER["claims"]]
-CONFIG = study.ReportConfig.from_dict({
+CONFIG = report.ReportConfig.from_dict({
     "out": "results",
     "main": {"mt_act": "MT-ACT", "mt_act_noaug": "MT-ACT (no aug)", "vil": "VIL", "cacti": "CACTI-like",
              "rt1": "RT-1-like", "bet": "BeT-like"},
@@ -25,6 +30,7 @@ CONFIG = study.ReportConfig.from_dict({
     "activities": "mt_act_activities",
     "plasticity": {"finetuned": "plastic_new_task", "single_task": "plastic_single",
                    "activities_before": "mt_act_activities", "activities_after": "plastic_activities",
+                   "original_before": "mt_act", "original_after": "plastic_original",
                    "new_task": "place_toast_oven"},
     "heat_soup": {"single_task": ["sta_flap_open_oven", "sta_pick_bowl_table", "sta_slide_in_bowl",
                                   "sta_flap_close_oven"], "single_activity": "heat_soup_multi", "universal": "mt_act"},
@@ -68,19 +74,23 @@ def per_task(ev, level, successes, default):
 
 
 def judge(rows):
-    tables = study.study_tables(pd.DataFrame(rows, columns=[*study.empty_rows().columns]), CONFIG, PAPER)
-    return tables, {v.claim: v for v in report.judge_claims(tables, CONFIG, PAPER)}
+    df = pd.DataFrame(rows, columns=[*study.empty_rows().columns])
+    tables = study.study_tables(df, CONFIG, PAPER)
+    return tables, {v.claim: v for v in claims.judge_claims(tables, CONFIG, PAPER, df)}
 
 
 def paper_like_rows():
-    """Numbers shaped like the paper's: every claim but aug_every_activity holds."""
-    r = per_task("mt_act", "L1", {"pick_teabag_jar": 2, "pick_lid_table": 3}, 8)   # 149/200 at L1
+    """Numbers shaped like the paper's, with episodes enough to tell: every claim but
+    aug_every_activity holds. Every method is evaluated on the same episodes (task and seed)."""
+    r = per_task("mt_act", "L1", {"pick_teabag_jar": 2, "pick_lid_table": 3}, 8)
     r += levels("mt_act", L2=(60, 100), L3=(50, 100), L4=(8, 30))
-    r += levels("mt_act_noaug", L1=(57, 100), L2=(30, 100), L3=(10, 100), L4=(0, 30))
-    r += levels("vil", L1=(30, 100), L2=(0, 100), L3=(0, 100), L4=(0, 30))
-    r += levels("cacti", L1=(40, 100), L2=(10, 100), L3=(10, 100), L4=(0, 30))
-    r += levels("rt1", L1=(20, 100), L2=(0, 100), L3=(0, 100), L4=(0, 30))
-    r += levels("bet", L1=(5, 100), L2=(0, 100), L3=(0, 100), L4=(0, 30))
+    r += per_task("mt_act_noaug", "L1", {}, 6) + levels("mt_act_noaug", L2=(30, 100), L3=(10, 100), L4=(0, 30))
+    for ev, l1 in (("vil", 3), ("cacti", 4), ("rt1", 2), ("bet", 1)):
+        r += per_task(ev, "L1", {}, l1) + levels(ev, L2=(0, 100), L3=(0, 100), L4=(0, 30))
+    # the L2 task at L1 with as many episodes as at L2: the gain's growth compares the same task
+    r = [x for x in r if not (x["task"] == LEVEL_TASK["L2"] and x["level"] == "L1"
+                              and x["eval"] in ("mt_act", "mt_act_noaug"))]
+    r += episodes("mt_act", "L1", LEVEL_TASK["L2"], 80, 100) + episodes("mt_act_noaug", "L1", LEVEL_TASK["L2"], 60, 100)
     r += levels("abl_base", L1=(80, 100), L2=(60, 100), L3=(50, 100))
     r += levels("abl_film_off", L1=(72, 100), L2=(53, 100))
     r += levels("abl_chunk10", L1=(78, 100), L2=(58, 100))
@@ -89,25 +99,24 @@ def paper_like_rows():
     r += levels("abl_aug1", L1=(70, 100), L2=(40, 100), L3=(30, 100))
     for cond, s in (("none", 16), ("blocked_1", 15), ("blocked_2", 14), ("blocked_3", 13), ("perturbed", 14)):
         r += episodes("mt_act_robustness", "L1", "flap_open_oven", s, 20, cond)
-    for lv, ft, st in (("L1", 7, 8), ("L2", 6, 5), ("L3", 5, 4)):
+    for lv, ft, st in (("L1", 7, 8), ("L2", 9, 5), ("L3", 8, 4)):
         r += episodes("plastic_new_task", lv, "place_toast_oven", ft) + episodes("plastic_single", lv,
                                                                                  "place_toast_oven", st)
+    r += [{**x, "eval": "plastic_original"} for x in r if x["eval"] == "mt_act" and x["level"] == "L1"]
     r += activity_episodes("mt_act_activities", lambda n: [n] * 5 + [n - 1] * 5)
-    r += activity_episodes("plastic_activities", lambda n: [n] * 4 + [n - 1] * 6)
-    for task, st, sa in zip(HEAT_SOUP, (8, 8, 2, 8), (9, 9, 5, 9)):
+    r += activity_episodes("plastic_activities", lambda n: [n] * 5 + [n - 1] * 5)
+    for task, st, sa in zip(HEAT_SOUP, (8, 8, 2, 8), (10, 10, 9, 10)):
         r += episodes(f"sta_{task}", "L1", task, st) + episodes("heat_soup_multi", "L1", task, sa)
     return r
 
 
 def contrary_rows():
     """Numbers against every claim."""
-    r = per_task("mt_act", "L1", {"pick_teabag_jar": 10, "pick_lid_table": 10}, 1)
+    r = per_task("mt_act", "L1", {"pick_teabag_jar": 10, "pick_lid_table": 10}, 3)
     r += levels("mt_act", L2=(5, 100), L3=(0, 100), L4=(0, 30))
-    r += levels("mt_act_noaug", L1=(40, 100), L2=(10, 100), L3=(5, 100), L4=(3, 30))
-    r += levels("vil", L1=(50, 100), L2=(30, 100), L3=(20, 100), L4=(3, 30))
-    r += levels("cacti", L1=(50, 100), L2=(30, 100), L3=(20, 100), L4=(3, 30))
-    r += levels("rt1", L1=(60, 100), L2=(20, 100), L3=(20, 100), L4=(3, 30))
-    r += levels("bet", L1=(70, 100), L2=(30, 100), L3=(20, 100), L4=(3, 30))
+    r += per_task("mt_act_noaug", "L1", {}, 4) + levels("mt_act_noaug", L2=(10, 100), L3=(5, 100), L4=(10, 30))
+    for ev, l1 in (("vil", 5), ("cacti", 5), ("rt1", 6), ("bet", 7)):
+        r += per_task(ev, "L1", {}, l1) + levels(ev, L2=(30, 100), L3=(20, 100), L4=(10, 30))
     r += levels("abl_base", L1=(50, 100), L2=(20, 100))
     r += levels("abl_film_off", L1=(60, 100), L2=(30, 100))
     r += levels("abl_chunk10", L1=(80, 100), L2=(50, 100))
@@ -119,6 +128,7 @@ def contrary_rows():
     for lv, ft, st in (("L1", 0, 8), ("L2", 0, 5), ("L3", 0, 4)):
         r += episodes("plastic_new_task", lv, "place_toast_oven", ft) + episodes("plastic_single", lv,
                                                                                  "place_toast_oven", st)
+    r += [{**x, "eval": "plastic_original", "success": 0} for x in r if x["eval"] == "mt_act" and x["level"] == "L1"]
     r += activity_episodes("mt_act_activities", lambda n: [n] * 10)
     r += activity_episodes("plastic_activities", lambda n: [0] * 10)
     for task, st, sa in zip(HEAT_SOUP, (0, 0, 10, 0), (0, 0, 0, 0)):
@@ -131,23 +141,108 @@ def paper_like():
     return judge(paper_like_rows())
 
 
+def _d(a, b, n, paired=True):
+    """A difference of a/n vs b/n successes; paired: the same seeds succeed first on both sides."""
+    ra = pd.DataFrame({"kind": "task", "task": "t", "activity": "", "level": "L1", "condition": "none",
+                       "seed": range(n), "success": [int(i < a) for i in range(n)]})
+    rb = ra.assign(success=[int(i < b) for i in range(n)], seed=range(0 if paired else n, n if paired else 2 * n))
+    return stats.difference(ra, rb)
+
+
 def test_rules_on_constructed_numbers():
     def rate(s, n):
         return Rate(n, s, s / n, *wilson_interval(s, n))
 
-    assert report.rule_value(rate(14, 20), 0.70) == HOLDS
-    assert report.rule_value(rate(110, 200), 0.70) == PARTLY      # [48, 62]: misses 70%, but within 20 points
-    assert report.rule_value(rate(10, 100), 0.70) == FAILS
-    assert report.rule_value(None, 0.70) == NOT_EVALUATED
-    assert report.rule_gain(0.35, 0.30, 0.30) == HOLDS and report.rule_gain(0.16, 0.30, 0.30) == HOLDS
-    assert report.rule_gain(1.0, 0.30, 0.30) == PARTLY and report.rule_gain(math.inf, 4.0, 4.0) == PARTLY
-    assert report.rule_gain(-0.1, 0.30, 0.30) == FAILS and report.rule_gain(math.nan, 0.3, 0.3) == FAILS
-    assert report.rule_gain(0.0, 0.0, 0.05) == HOLDS and report.rule_gain(0.12, 0.2, math.inf) == HOLDS
-    assert report.combine([HOLDS, HOLDS]) == HOLDS and report.combine([HOLDS, NOT_EVALUATED]) == PARTLY
-    assert report.combine([FAILS, FAILS]) == FAILS and report.combine([HOLDS, FAILS]) == PARTLY
-    assert report.combine([FAILS, NOT_EVALUATED]) == FAILS and report.combine([NOT_EVALUATED]) == NOT_EVALUATED
-    assert report.relative_gain(0.5, 0.25) == pytest.approx(1.0) and report.relative_gain(0.2, 0.0) == math.inf
+    assert claims.rule_value(rate(14, 20), 0.70) == HOLDS
+    assert claims.rule_value(rate(110, 200), 0.70) == PARTLY      # [48, 62]: misses 70%, but within 20 points
+    assert claims.rule_value(rate(10, 100), 0.70) == FAILS
+    assert claims.rule_value(None, 0.70) == NOT_EVALUATED
+    # a stated effect of 5-10 points (holds in [2.5, 20] when the interval excludes 0)
+    assert claims.rule_effect(_d(80, 72, 100), 0.05, 0.10) == HOLDS            # 8 points, paired
+    assert claims.rule_effect(_d(4, 7, 40, paired=False), 0.05, 0.10) == INCONCLUSIVE   # covers 0 and 5
+    assert claims.rule_effect(_d(20, 80, 100), 0.05, 0.10) == FAILS            # far below
+    assert claims.rule_effect(_d(90, 10, 100), 0.05, 0.10) == PARTLY           # the sign, much larger
+    assert claims.rule_effect(_d(0, 0, 30), 0.05, 0.10) == NOT_EVALUABLE       # 0% vs 0%
+    assert claims.rule_effect(None, 0.05, 0.10) == NOT_EVALUATED
+    # stated from 0 ("0-5 points worse"): holds only when a larger drop is excluded
+    assert claims.rule_effect(_d(500, 490, 1000), 0.0, 0.05) == HOLDS
+    assert claims.rule_effect(_d(5, 4, 10, paired=False), 0.0, 0.05) == INCONCLUSIVE
+    assert claims.rule_above(_d(30, 10, 100)) == HOLDS and claims.rule_above(_d(10, 30, 100)) == FAILS
+    assert claims.rule_above(_d(7, 4, 40, paired=False)) == INCONCLUSIVE
+    assert claims.combine([HOLDS, HOLDS]) == HOLDS and claims.combine([HOLDS, NOT_EVALUATED]) == PARTLY
+    assert claims.combine([FAILS, FAILS]) == FAILS and claims.combine([HOLDS, FAILS]) == PARTLY
+    assert claims.combine([FAILS, NOT_EVALUATED]) == FAILS and claims.combine([NOT_EVALUATED]) == NOT_EVALUATED
+    assert claims.combine([HOLDS, INCONCLUSIVE]) == INCONCLUSIVE and claims.combine([FAILS, INCONCLUSIVE]) == FAILS
+    assert claims.combine([NOT_EVALUABLE]) == NOT_EVALUABLE and claims.combine([FAILS, NOT_EVALUABLE]) == FAILS
+    assert claims.relative_gain(0.5, 0.25) == pytest.approx(1.0) and claims.relative_gain(0.2, 0.0) == math.inf
     assert rate(1, 4).above(rate(0, 4)) is False and rate(90, 100).above(rate(10, 100))
+
+
+def test_differences_are_paired_by_episode_and_intervals_match_newcombe():
+    # Newcombe (1998), unpaired: 56/70 - 48/80 = 0.2, 95% interval [0.0524, 0.3339]
+    assert stats.unpaired_interval(56, 70, 48, 80) == pytest.approx((0.0524, 0.3339), abs=1e-4)
+    paired, unpaired = _d(80, 72, 100), _d(80, 72, 100, paired=False)
+    assert paired.paired and not unpaired.paired and paired.diff == unpaired.diff == pytest.approx(0.08)
+    assert paired.hi - paired.lo < (unpaired.hi - unpaired.lo) / 2        # the pairing narrows it
+    assert paired.lo > 0 > unpaired.lo
+    # 40 vs 40 episodes from 0% detect about 9.5 points at 80% power; 10 vs 10 about 33
+    assert stats.detectable_difference(40, 40, 0.0) == pytest.approx(0.095, abs=1e-3)
+    assert stats.detectable_difference(10, 10, 0.0) > 0.3
+
+
+def test_a_small_difference_is_inconclusive_and_zero_against_zero_not_evaluable():
+    """The issue's cases: FiLM 4/40 against concatenation 7/40 does not refute a 5-10 point drop
+    (its interval covers 0 and the paper's drop); the L3 augmentation gain 4/40 against 1/40 does
+    not confirm +400%; activities at 0/30 before and after fine-tuning cannot show a degradation."""
+    rows = [r for s, ev in ((4, "abl_base"), (7, "abl_film_off")) for r in
+            episodes(ev, "L1", "flap_open_oven", s, 40)]
+    rows = [dict(r, seed=r["seed"] + (100 if r["eval"] == "abl_film_off" else 0)) for r in rows]  # not paired
+    rows += [dict(r, seed=r["seed"] if r["eval"] == "mt_act" else 39 - r["seed"]) for s, ev in
+             ((4, "mt_act"), (1, "mt_act_noaug")) for r in episodes(ev, "L3", LEVEL_TASK["L3"], s, 40)]
+    rows += activity_episodes("mt_act_activities", lambda n: [0] * 5)
+    rows += activity_episodes("plastic_activities", lambda n: [0] * 5)
+    _, v = judge(rows)
+    assert v["film"].verdict == INCONCLUSIVE
+    assert {c.what: c.verdict for c in v["aug_relative_gain"].checks}["L3 relative gain ~ +400%"] == INCONCLUSIVE
+    b = next(c for c in v["plasticity"].checks if c.what.startswith("(b)"))
+    assert b.verdict == NOT_EVALUABLE and v["plasticity"].verdict != HOLDS
+    # the power of each comparison stands beside the paper's effect
+    film = v["film"].power[0]
+    assert film["episodes"] == "40 vs 40" and film["paper"] == "5-10 points" and film["detectable"].endswith("points")
+
+
+def test_aug_count_with_every_gain_negative_does_not_hold():
+    rows = levels("abl_aug0", L1=(60, 100), L2=(50, 100)) + levels("abl_aug1", L1=(50, 100), L2=(45, 100))
+    rows += levels("abl_base", L1=(30, 100), L2=(40, 100))   # 2 copies: less negative at L2 than at L1
+    _, v = judge(rows)
+    checks = {c.what: c.verdict for c in v["aug_count"].checks}
+    assert checks["the gain is larger at L2 and L3 than at L1"] == NOT_EVALUABLE
+    assert v["aug_count"].verdict == FAILS
+
+
+def test_levels_are_compared_on_the_same_tasks():
+    """L1 on many tasks against L2 on one: the growth of the gain reads L1 on the L2 task only."""
+    rows = per_task("mt_act", "L1", {LEVEL_TASK["L2"]: 5}, 5) + per_task("mt_act_noaug", "L1", {LEVEL_TASK["L2"]: 4}, 1)
+    rows += levels("mt_act", L2=(60, 100)) + levels("mt_act_noaug", L2=(30, 100))
+    _, v = judge(rows)
+    grow = next(c for c in v["aug_relative_gain"].checks if c.what.startswith("the gain grows"))
+    # over all L1 tasks the gain is +400% (> L2's +100%: "does not hold"); on the L2 task alone +25%
+    assert grow.detail.startswith("on 1 tasks") and grow.verdict != FAILS
+
+
+def test_the_paper_count_of_the_universal_table_comes_from_the_reference_facts():
+    _, v = judge(per_task("mt_act", "L1", {}, 8))
+    entries = [p for t in PAPER["universal_per_task"].values() for p in t.values()]
+    line = next(m for m in v["universal_table"].measured if "paper:" in m)
+    assert f"paper: {sum(p >= 50 for p in entries)} of its {len(entries)} entries" in line and len(entries) == 28
+
+
+def test_a_claim_whose_facts_lack_a_value_is_not_evaluated_not_typed_in():
+    paper = {**PAPER, "claims": [{"id": "film", "text": "FiLM helps"}]}
+    rows = levels("abl_base", L1=(80, 100)) + levels("abl_film_off", L1=(70, 100))
+    df = pd.DataFrame(rows, columns=[*study.empty_rows().columns])
+    (v,) = claims.judge_claims(study.study_tables(df, CONFIG, paper), CONFIG, paper, df)
+    assert v.verdict == NOT_EVALUATED and "state no `drop_min`" in v.checks[0].detail
 
 
 def test_every_claim_holds_on_paper_like_numbers(paper_like):
@@ -173,6 +268,7 @@ def test_partly_on_numbers_with_the_right_sign_only():
     _, v = judge(rows)
     gain = {c.what: c.verdict for c in v["aug_relative_gain"].checks}
     assert list(gain.values()) == [PARTLY, PARTLY, HOLDS, FAILS]   # +167%, +20%, +400%; not increasing
+    assert "on 1 tasks" in v["aug_relative_gain"].checks[-1].detail  # L1 and L2 on the same task
     assert v["aug_relative_gain"].verdict == PARTLY
     assert v["film"].verdict == PARTLY                               # a 50-point drop: the sign only
     assert v["robustness"].verdict == PARTLY
@@ -203,7 +299,7 @@ def test_missing_evaluations_are_not_evaluated_never_an_error():
 def test_a_claim_without_a_rule_is_listed_as_not_evaluated(paper_like):
     tables, _ = paper_like
     paper = {**PAPER, "claims": [*PAPER["claims"], {"id": "brand_new", "text": "something new"}]}
-    verdicts = report.judge_claims(tables, CONFIG, paper)
+    verdicts = claims.judge_claims(tables, CONFIG, paper)
     assert verdicts[-1].claim == "brand_new" and verdicts[-1].verdict == NOT_EVALUATED
 
 
@@ -224,10 +320,10 @@ def test_report_lists_every_claim_with_rule_numbers_and_run_times(paper_like, tm
     assert "| Making Tea  | Pick Tea" in text                               # the per-task table
     path = report.write_report(tmp_path / "REPORT.md", text)
     assert path.read_text() == text and not list(tmp_path.glob(".*.tmp"))
-    beside = report.paper_vs_ours(list(verdicts.values()))
+    beside = claims.paper_vs_ours(list(verdicts.values()))
     assert {"l4", "film", "chunk_size", "aug_relative_gain", "robustness"} <= set(beside["claim"])
-    claims = report.claims_table(list(verdicts.values()))
-    assert list(claims["claim"]) == CLAIM_IDS
+    table = claims.claims_table(list(verdicts.values()))
+    assert list(table["claim"]) == CLAIM_IDS
 
 
 def test_report_shows_the_hyper_parameter_searches_only_when_there_are_some(paper_like):
@@ -252,4 +348,4 @@ def test_report_holds_the_stage_times_against_the_budget(paper_like):
     assert "**over, by 20 min**" in over
     assert "budget of" not in report.render_report(tables, list(verdicts.values()), CONFIG, "default")
     with pytest.raises(ValueError, match="time_budget_min must be a positive number of minutes or null, got -1"):
-        study.ReportConfig(time_budget_min=-1)
+        report.ReportConfig(time_budget_min=-1)

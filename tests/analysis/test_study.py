@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 from PIL import Image
 
-from roboagent_study.analysis import study, study_figs
+from roboagent_study.analysis import report, study, study_figs
 from roboagent_study.analysis.dataset_figs import save_figure
 from roboagent_study.evaluation.metrics import wilson_interval
 from roboagent_study.evaluation.results import write_rows_atomic
@@ -57,7 +57,7 @@ def frame(*parts):
 
 @pytest.fixture(scope="module")
 def config():
-    return study.ReportConfig.from_dict(REPORT)
+    return report.ReportConfig.from_dict(REPORT)
 
 
 @pytest.fixture(scope="module")
@@ -196,7 +196,47 @@ def test_training_times_from_metrics_csv(tmp_path):
     pd.DataFrame({"epoch": [0, 0, 1], "step": [50, 100, 100], "train_loss": [2.0, 1.0, 1.0],
                   "val_loss": [None, None, 0.5], "wall_s": [10.0, 20.0, 25.0]}).to_csv(tmp_path / "x_metrics.csv")
     t = study.training_times(tmp_path)
-    assert t.to_dict("records") == [{"run": "x", "steps": 100, "epochs": 2, "wall_s": 25.0, "best_val_loss": 0.5}]
+    rec = t.to_dict("records")[0]
+    assert {k: rec[k] for k in ("run", "steps", "epochs", "wall_s", "best_val_loss")} == {
+        "run": "x", "steps": 100, "epochs": 2, "wall_s": 25.0, "best_val_loss": 0.5}
+    assert math.isnan(rec["samples"]) and math.isnan(rec["epochs_seen"])     # metrics from before the columns
+    pd.DataFrame({"epoch": [0, 0], "step": [50, 100], "train_loss": [2.0, 1.0], "val_loss": [None, 0.5],
+                  "wall_s": [10.0, 20.0], "samples": [400, 800], "epochs_seen": [0.4, 0.8]}).to_csv(
+        tmp_path / "x_metrics.csv")
+    rec = study.training_times(tmp_path).to_dict("records")[0]
+    assert rec["samples"] == 800 and rec["epochs_seen"] == 0.8 and rec["epochs"] == 1
+
+
+BUDGET_PARAMS = {"budgets": {"main": {"samples": 800}, "abl": {"minutes": 2}},
+                 "runs": {"a": {"policy": "mt_act", "budget": "main"}, "b": {"policy": "vil", "budget": "main"},
+                          "c": {"policy": "mt_act", "budget": "abl"}, "d": {"policy": "mt_act", "budget": "abl"},
+                          "e": {"policy": "mt_act"}}}
+
+
+def _training(**per_run):
+    return pd.DataFrame([{"run": r, "steps": s // 8, "epochs": 1, "samples": s, "epochs_seen": s / 1000, "wall_s": w,
+                          "best_val_loss": 0.1} for r, (s, w) in per_run.items()])
+
+
+def test_budget_table_lists_each_runs_budget_and_flags_an_unequal_one():
+    t = study.budget_table(BUDGET_PARAMS, _training(a=(800, 60.0), b=(800, 20.0), c=(400, 120.0), d=(200, 121.0)))
+    assert list(t["run"]) == ["a", "b", "c", "d"]                       # e names no budget
+    assert t.set_index("run").loc["a", ["group", "measure", "budget", "samples", "steps"]].tolist() == [
+        "main", "samples", "800", 800.0, 100.0]
+    assert not t[t["group"] == "main"]["unequal"].any()                 # same samples, different minutes
+    assert not t[t["group"] == "abl"]["unequal"].any()                  # minutes held equal (within 2%)
+    # a run that stopped early (a time cap, a crash) breaks its group's equal budget
+    t = study.budget_table(BUDGET_PARAMS, _training(a=(800, 60.0), b=(560, 20.0)))
+    assert t[t["group"] == "main"]["unequal"].all()
+    with pytest.raises(ValueError, match="budget 'nope' is not in params.yaml's budgets"):
+        study.budget_table({**BUDGET_PARAMS, "runs": {"x": {"policy": "mt_act", "budget": "nope"}}}, _training())
+
+
+def test_hyperparameter_table_gives_the_epochs_seen_not_the_cap():
+    params = {"policies": {"mt_act": {}}, "trainer": {"epochs": 1000}, "runs": {"mt_act": {"policy": "mt_act"}}}
+    t = study.hyperparameter_table(params, ["mt_act"], paper_numbers()["hyperparameters"],
+                                   _training(mt_act=(800, 60.0)), complete=False).set_index("hyperparameter")
+    assert t.loc["epochs", "ours"] == "0.80 seen (cap 1000)"
 
 
 def test_hyperparameter_table_puts_the_paper_beside_ours():
@@ -214,16 +254,16 @@ def test_hyperparameter_table_puts_the_paper_beside_ours():
 
 def test_config_rejects_what_it_does_not_know():
     with pytest.raises(ValueError, match="unknown key"):
-        study.ReportConfig.from_dict({**REPORT, "mian": {}})
+        report.ReportConfig.from_dict({**REPORT, "mian": {}})
     with pytest.raises(ValueError, match="plasticity"):
-        study.ReportConfig.from_dict({**REPORT, "plasticity": {"fine_tuned": "x"}})
+        report.ReportConfig.from_dict({**REPORT, "plasticity": {"fine_tuned": "x"}})
     with pytest.raises(ValueError, match="new_task"):
-        study.ReportConfig.from_dict({**REPORT, "plasticity": {"new_task": "toast_the_bread"}})
+        report.ReportConfig.from_dict({**REPORT, "plasticity": {"new_task": "toast_the_bread"}})
     with pytest.raises(ValueError, match="not numbers"):
-        study.ReportConfig.from_dict({**REPORT, "data_size": {"a quarter": "abl_frac25"}})
+        report.ReportConfig.from_dict({**REPORT, "data_size": {"a quarter": "abl_frac25"}})
     with pytest.raises(ValueError, match="ablations"):
-        study.ReportConfig.from_dict({**REPORT, "ablations": {"film": "abl_base"}})
-    cfg = study.ReportConfig.from_dict(REPORT)
+        report.ReportConfig.from_dict({**REPORT, "ablations": {"film": "abl_base"}})
+    cfg = report.ReportConfig.from_dict(REPORT)
     assert cfg.baselines() == ["vil", "bet"] and cfg.ablations["chunk_size"] == {"10": "abl_chunk10", "20": "abl_base",
                                                                                  "40": "abl_chunk40"}
 

@@ -25,13 +25,16 @@ import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, is_dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pandas as pd
 
 from ..evaluation import metrics
 from ..evaluation.results import EPISODE_COLUMNS, EPISODES_CSV, read_rows
 from ..sim.tasks import ACTIVITIES, ACTIVITY_TITLES, TASKS
+
+if TYPE_CHECKING:
+    from .report import ReportConfig
 
 LEVELS = ("L1", "L2", "L3", "L4")
 #: The levels of the paper's generalization figures (L4 has its own figure).
@@ -40,10 +43,11 @@ CONDITIONS = ("none", "blocked_1", "blocked_2", "blocked_3", "perturbed")
 #: The pooled row of the robustness table: every condition but ``none``.
 ANY_DISTURBANCE = "blocked_or_perturbed"
 RATE_COLUMNS = ("n", "successes", "success_rate", "ci_low", "ci_high")
-#: Which main evaluation plays which method in the claims (``ReportConfig.roles``).
+#: Which main evaluation plays which method in the claims (``report.ReportConfig.roles``).
 DEFAULT_ROLES = {"mt_act": "mt_act", "mt_act_noaug": "mt_act_noaug", "vil": "vil", "cacti": "cacti",
                  "rt1": "rt1", "bet": "bet"}
-PLASTICITY_KEYS = ("finetuned", "single_task", "activities_before", "activities_after", "new_task")
+PLASTICITY_KEYS = ("finetuned", "single_task", "activities_before", "activities_after", "original_before",
+                   "original_after", "new_task")
 HEAT_SOUP_KEYS = ("single_task", "single_activity", "universal")
 HEAT_SOUP_POLICIES = {"single_task": "Single-task ACT", "single_activity": "MT single-activity",
                       "universal": "MT universal"}
@@ -52,118 +56,6 @@ PLASTICITY_POLICIES = {"finetuned": "MT-ACT fine-tuned", "single_task": "Single-
 
 #: Sweeps beyond the paper (``ReportConfig`` field -> what the swept value is).
 SWEEPS = {"training_time": "training time (minutes)", "data_size": "fraction of the training trajectories"}
-
-
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
-
-
-# --------------------------------------------------------------------------------------
-# configuration
-@dataclass
-class ReportConfig:
-    """What the report compares: the ``report`` section of ``params.yaml``. Every value that
-    names an evaluation is a folder of ``<out>/evaluation``.
-
-    out: the results folder (``evaluation/``, ``training/``, ... inside; figures, tables and
-        ``REPORT.md`` are written there).
-    main: eval -> label of the main comparison (MT-ACT, MT-ACT without augmentation and the
-        baselines), in the order the figures show them; evaluated at L1-L4.
-    ablations: ablation -> {variant -> eval}. The claims read ``film`` (variants ``FiLM`` and
-        ``concat``), ``chunk_size`` (chunk -> eval) and ``augmentations`` (copies -> eval).
-    robustness: eval of the universal policy under conditions none / blocked_1..3 / perturbed.
-    activities: eval of whole activities played by the universal policy.
-    plasticity: ``finetuned`` and ``single_task`` (evals of the new task at L1-L3),
-        ``activities_before`` / ``activities_after`` (whole-activity evals before and after
-        fine-tuning) and ``new_task`` (the task's name).
-    heat_soup: ``single_task`` (one eval per Heat Soup task, each holding its own task),
-        ``single_activity`` and ``universal`` (evals).
-    hyperparameter_runs: training runs whose configuration is tabulated beside the paper's.
-    training_time: minutes of training -> eval at L1 (snapshots of one run): success against
-        training time (beyond the paper).
-    data_size: fraction of the training trajectories -> eval at L1: success against data size
-        (beyond the paper).
-    roles: role -> eval for the claims' named methods (default ``DEFAULT_ROLES``: each role is
-        the eval of the same name); a role whose eval is absent makes its checks "not evaluated".
-    time_budget_min: the whole study's time budget at this scale (minutes), which the report
-        holds the sum of the measured stages against; None: no budget.
-    """
-
-    out: str = "results"
-    main: dict[str, str] = field(default_factory=dict)
-    ablations: dict[str, dict[str, str]] = field(default_factory=dict)
-    robustness: str | None = None
-    activities: str | None = None
-    plasticity: dict[str, Any] = field(default_factory=dict)
-    heat_soup: dict[str, Any] = field(default_factory=dict)
-    hyperparameter_runs: list[str] = field(default_factory=list)
-    training_time: dict[str, str] = field(default_factory=dict)
-    data_size: dict[str, str] = field(default_factory=dict)
-    roles: dict[str, str] = field(default_factory=lambda: dict(DEFAULT_ROLES))
-    time_budget_min: float | None = None
-
-    def __post_init__(self) -> None:
-        if self.time_budget_min is not None and (isinstance(self.time_budget_min, bool)
-                                                 or not isinstance(self.time_budget_min, (int, float))
-                                                 or self.time_budget_min <= 0):
-            raise ValueError(f"report.time_budget_min must be a positive number of minutes or null, "
-                             f"got {self.time_budget_min!r}")
-        self.main = {str(k): str(v) for k, v in dict(self.main or {}).items()}
-        abl = {}
-        for name, variants in dict(self.ablations or {}).items():
-            if not isinstance(variants, Mapping) or not variants:
-                raise ValueError(f"report.ablations.{name} must map variant -> eval, got {variants!r}")
-            abl[str(name)] = {str(k): str(v) for k, v in variants.items()}
-        self.ablations = abl
-        for name in SWEEPS:
-            sweep = {str(k): str(v) for k, v in dict(getattr(self, name) or {}).items()}
-            bad = [k for k in sweep if not _is_number(k)]
-            if bad:
-                raise ValueError(f"report.{name} maps numbers to evals; {bad} are not numbers")
-            setattr(self, name, sweep)
-        self.plasticity = dict(self.plasticity or {})
-        bad = sorted(set(self.plasticity) - set(PLASTICITY_KEYS))
-        if bad:
-            raise ValueError(f"report.plasticity has unknown keys {bad}; valid: {list(PLASTICITY_KEYS)}")
-        new_task = self.plasticity.get("new_task")
-        if new_task is not None and new_task not in TASKS:
-            raise ValueError(f"report.plasticity.new_task {new_task!r} is not a task of sim.tasks.TASKS")
-        self.heat_soup = dict(self.heat_soup or {})
-        bad = sorted(set(self.heat_soup) - set(HEAT_SOUP_KEYS))
-        if bad:
-            raise ValueError(f"report.heat_soup has unknown keys {bad}; valid: {list(HEAT_SOUP_KEYS)}")
-        single = self.heat_soup.get("single_task") or []
-        if isinstance(single, str):
-            raise TypeError(f"report.heat_soup.single_task must be a list of evals, got {single!r}")
-        self.heat_soup["single_task"] = [str(s) for s in single]
-        if isinstance(self.hyperparameter_runs, str):
-            raise TypeError(f"report.hyperparameter_runs must be a list, got {self.hyperparameter_runs!r}")
-        self.hyperparameter_runs = [str(r) for r in self.hyperparameter_runs or []]
-        roles = dict(DEFAULT_ROLES)
-        roles.update({str(k): str(v) for k, v in dict(self.roles or {}).items()})
-        self.roles = roles
-
-    @classmethod
-    def from_dict(cls, section: Mapping[str, Any] | None) -> ReportConfig:
-        section = dict(section or {})
-        known = set(cls.__dataclass_fields__)
-        bad = sorted(set(section) - known)
-        if bad:
-            raise ValueError(f"unknown key(s) {bad} in the report section; valid: {sorted(known)}")
-        return cls(**section)
-
-    def label(self, eval_name: str) -> str:
-        """The figure label of an eval: its ``main`` label, else its name."""
-        return self.main.get(eval_name, eval_name)
-
-    def baselines(self) -> list[str]:
-        """The main evals that are neither MT-ACT nor MT-ACT without augmentation."""
-        ours = {self.roles["mt_act"], self.roles["mt_act_noaug"]}
-        return [e for e in self.main if e not in ours]
 
 
 # --------------------------------------------------------------------------------------
@@ -204,9 +96,10 @@ def load_eval_timings(eval_root: str | os.PathLike) -> dict[str, dict]:
 
 def training_times(training_dir: str | os.PathLike) -> pd.DataFrame:
     """One row per ``<run>_metrics.csv`` of ``training_dir`` (``training.trainer`` logs
-    ``wall_s``: the run's wall time, resumed segments included): steps, epochs, wall seconds
-    and the best validation loss."""
-    cols = ["run", "steps", "epochs", "wall_s", "best_val_loss"]
+    ``wall_s``: the run's wall time, resumed segments included): optimizer steps, epochs begun,
+    training samples seen and epochs seen (samples / training set; NaN for metrics written
+    before the trainer logged them), wall seconds and the best validation loss."""
+    cols = ["run", "steps", "epochs", "samples", "epochs_seen", "wall_s", "best_val_loss"]
     recs = []
     root = Path(training_dir)
     for f in sorted(root.glob("*_metrics.csv")) if root.is_dir() else []:
@@ -214,11 +107,51 @@ def training_times(training_dir: str | os.PathLike) -> pd.DataFrame:
         if m.empty:
             continue
         val = m["val_loss"].dropna() if "val_loss" in m else pd.Series(dtype=float)
+
+        def top(col: str) -> float:
+            return float(m[col].max()) if col in m and m[col].notna().any() else float("nan")
+
         recs.append({"run": f.name[: -len("_metrics.csv")], "steps": int(m["step"].max()),
                      "epochs": int(m["epoch"].max()) + 1 if "epoch" in m else None,
-                     "wall_s": float(m["wall_s"].max()) if "wall_s" in m else float("nan"),
+                     "samples": top("samples"), "epochs_seen": top("epochs_seen"), "wall_s": top("wall_s"),
                      "best_val_loss": float(val.min()) if len(val) else float("nan")})
     return pd.DataFrame(recs, columns=cols)
+
+
+BUDGET_COLUMNS = ["group", "run", "measure", "budget", "samples", "epochs", "steps", "wall_s", "unequal"]
+#: Relative spread of the measure held equal above which a group's budget is flagged unequal.
+BUDGET_TOLERANCE = 0.02
+#: The measured column of each budget measure (``training.train.BUDGET_MEASURES``).
+_MEASURED = {"samples": "samples", "epochs": "epochs", "minutes": "wall_s"}
+
+
+def budget_table(params: Mapping[str, Any], training: pd.DataFrame) -> pd.DataFrame:
+    """One row per training run that names a ``budget`` (params.yaml ``runs`` / ``plasticity_runs``
+    / ``finetune_runs``), grouped by it: the budget and what the run measured (samples seen,
+    epochs seen, optimizer steps, wall seconds). ``unequal`` flags a group whose runs differ by
+    more than ``BUDGET_TOLERANCE`` in the measure held equal, or whose runs name no budget."""
+    from ..training.train import RUN_SECTIONS, budget_of
+
+    recs = []
+    measured = training.set_index("run") if len(training) else pd.DataFrame()
+    for section in RUN_SECTIONS:
+        for run, spec in dict(params.get(section) or {}).items():
+            spec = dict(spec or {})
+            if spec.get("budget") is None:
+                continue
+            measure, value = budget_of(str(spec["budget"]), params.get("budgets"))
+            m = measured.loc[run] if run in measured.index else None
+            get = (lambda c, m=m: float(m[c]) if m is not None and pd.notna(m[c]) else float("nan"))
+            recs.append({"group": str(spec["budget"]), "run": run, "measure": measure, "budget": f"{value:g}",
+                         "samples": get("samples"), "epochs": get("epochs_seen"), "steps": get("steps"),
+                         "wall_s": get("wall_s"), "unequal": False})
+    out = pd.DataFrame(recs, columns=BUDGET_COLUMNS)
+    for group, idx in out.groupby("group").groups.items():
+        sub = out.loc[idx]
+        col = _MEASURED[sub["measure"].iloc[0]]
+        x = sub[col].dropna()
+        out.loc[idx, "unequal"] = bool(len(x) > 1 and (x.max() - x.min()) > BUDGET_TOLERANCE * x.max())
+    return out
 
 
 def stage_times(training: pd.DataFrame, eval_timings: Mapping[str, Mapping], augment_metrics: Mapping | None = None,
@@ -306,7 +239,7 @@ def _empty(columns: Sequence[str]) -> pd.DataFrame:
     return pd.DataFrame(columns=list(columns))
 
 
-def _select(rows: pd.DataFrame, evals: Iterable[str] | None = None, levels: Iterable[str] | None = None,
+def select_rows(rows: pd.DataFrame, evals: Iterable[str] | None = None, levels: Iterable[str] | None = None,
             condition: str | None = "none", kind: str | None = "task") -> pd.DataFrame:
     df = rows
     if evals is not None:
@@ -361,7 +294,7 @@ def level_rates(rows: pd.DataFrame, evals: Sequence[str], levels: Sequence[str] 
     """Success per (eval, level) over the task episodes of one condition, with the number of
     distinct tasks pooled (``metrics.level_table``)."""
     cols = ["eval", "level", "tasks", *RATE_COLUMNS]
-    df = _select(rows, evals, levels, condition)
+    df = select_rows(rows, evals, levels, condition)
     if df.empty:
         return _empty(cols)
     t = metrics.level_table(df, by=("eval", "level")).merge(_task_counts(df, ("eval", "level")), on=["eval", "level"])
@@ -380,7 +313,7 @@ def main_by_level(rows: pd.DataFrame, cfg: ReportConfig) -> pd.DataFrame:
 def l4_by_task(rows: pd.DataFrame, cfg: ReportConfig) -> pd.DataFrame:
     """Each main method's success on each of the L4 (new kitchen) tasks."""
     cols = ["eval", "label", "task", *RATE_COLUMNS]
-    df = _select(rows, list(cfg.main), ["L4"])
+    df = select_rows(rows, list(cfg.main), ["L4"])
     if df.empty:
         return _empty(cols)
     t = metrics.task_table(df, by=("eval",))
@@ -392,7 +325,7 @@ def activity_by_level(rows: pd.DataFrame, cfg: ReportConfig) -> pd.DataFrame:
     """Per activity, each main method's success at L1/L2/L3 over the activity's tasks
     (``metrics.activity_task_table``; held-out tasks count by ``heldout_activities``)."""
     cols = ["eval", "label", "activity", "title", "level", "tasks", *RATE_COLUMNS]
-    df = _select(rows, list(cfg.main), GEN_LEVELS).copy()
+    df = select_rows(rows, list(cfg.main), GEN_LEVELS).copy()
     if df.empty:
         return _empty(cols)
     missing = df["activity"] == ""
@@ -425,7 +358,7 @@ def robustness_table(rows: pd.DataFrame, cfg: ReportConfig) -> pd.DataFrame:
     cols = ["eval", "condition", *RATE_COLUMNS]
     if not cfg.robustness:
         return _empty(cols)
-    df = _select(rows, [cfg.robustness], condition=None)
+    df = select_rows(rows, [cfg.robustness], condition=None)
     if df.empty:
         return _empty(cols)
     t = _order(metrics.condition_table(df, by=("eval", "condition"))[cols], {"condition": CONDITIONS})
@@ -445,7 +378,7 @@ def plasticity_new_task(rows: pd.DataFrame, cfg: ReportConfig) -> pd.DataFrame:
         ev = cfg.plasticity.get(role)
         if not ev or not task:
             continue
-        df = _select(rows, [ev], GEN_LEVELS)
+        df = select_rows(rows, [ev], GEN_LEVELS)
         t = level_rates(df[df["task"] == task], [ev], GEN_LEVELS)
         if len(t):
             parts.append(t.assign(policy=role, label=PLASTICITY_POLICIES[role], task=task))
@@ -457,7 +390,7 @@ def plasticity_new_task(rows: pd.DataFrame, cfg: ReportConfig) -> pd.DataFrame:
 def _activity_rates(rows: pd.DataFrame, evals: Sequence[str]) -> pd.DataFrame:
     cols = ["eval", "level", "condition", "activity", "title", *RATE_COLUMNS, "mean_tasks_completed", "n_tasks",
             "progress"]
-    df = _select(rows, evals, condition=None, kind="activity")
+    df = select_rows(rows, evals, condition=None, kind="activity")
     if df.empty:
         return _empty(cols)
     t = metrics.activity_table(df, by=("eval", "level", "condition"))
@@ -490,7 +423,7 @@ def heat_soup_table(rows: pd.DataFrame, cfg: ReportConfig, level: str = "L1") ->
     tasks = list(ACTIVITIES["heat_soup"])
     role_evals = [("single_task", ev) for ev in cfg.heat_soup.get("single_task", [])]
     role_evals += [(r, cfg.heat_soup[r]) for r in ("single_activity", "universal") if cfg.heat_soup.get(r)]
-    df = _select(rows, [ev for _, ev in role_evals], [level])
+    df = select_rows(rows, [ev for _, ev in role_evals], [level])
     df = df[df["task"].isin(tasks)]
     if df.empty:
         return _empty(cols)
@@ -506,7 +439,7 @@ def universal_per_task(rows: pd.DataFrame, cfg: ReportConfig, paper_table: Mappi
     per-task table (``paper_numbers.yaml`` ``universal_per_task``, percent). The paper's task
     names are matched to ours by their position in ``ACTIVITIES`` (the same order)."""
     ev = cfg.roles["mt_act"]
-    df = _select(rows, [ev], [level])
+    df = select_rows(rows, [ev], [level])
     rates = metrics.task_table(df, by=("eval",)).set_index("task") if len(df) else pd.DataFrame()
     recs = []
     for activity, names in ACTIVITIES.items():
@@ -548,7 +481,7 @@ def whole_activities(rows: pd.DataFrame) -> pd.DataFrame:
 
 def activity_progress(rows: pd.DataFrame) -> pd.DataFrame:
     """Whole-activity episodes: the share that got through the first k tasks, k = 1..n."""
-    df = _select(rows, condition=None, kind="activity")
+    df = select_rows(rows, condition=None, kind="activity")
     cols = ["eval", "level", "condition", "activity", "tasks", *RATE_COLUMNS]
     if df.empty:
         return _empty(cols)
@@ -692,6 +625,14 @@ def hyperparameter_table(params: Mapping[str, Any], runs: Sequence[str], paper_h
         keys = PAPER_HPARAM_KEYS.get(c["policy"], {})
         used = set()
         for hp, value in paper.items():
+            if hp == "epochs" and training is not None and run in set(training["run"]):
+                seen = training[training["run"] == run].iloc[0]["epochs_seen"]
+                cap = sections["trainer"].get("epochs")
+                ours = f"{seen:.2f} seen (cap {cap})" if pd.notna(seen) else f"cap {cap}, epochs seen not logged"
+                recs.append({"run": run, "policy": c["policy"], "hyperparameter": hp, "paper": _fmt_value(value),
+                             "ours": ours, "where": "results/training (samples seen / training set)"})
+                used.add(("trainer", "epochs"))
+                continue
             if hp == "compute":
                 ours, where = "", "training wall time (results/training)"
                 if training is not None and run in set(training["run"]):

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 from collections.abc import Mapping, Sequence
@@ -142,13 +143,62 @@ def config_from_params(params: Mapping[str, Any], run: str) -> dict[str, Any]:
     data = deep_merge(dict(params.get("training_data") or {}), spec.get("data") or {})
     if data.get("tasks") is not None:
         data["tasks"] = expand_task_sets(data["tasks"], params.get("task_sets"))
+    trainer = deep_merge(dict(params.get("trainer") or {}), spec.get("trainer") or {})
+    if spec.get("budget") is not None:
+        trainer = apply_budget(trainer, run, spec, params.get("budgets"))
+    if spec.get("seed") is not None:
+        trainer["seed"] = int(spec["seed"])
     out = {
         "policy": {"name": policy, "params": deep_merge(policies[policy], spec.get("params") or {})},
-        "trainer": deep_merge(dict(params.get("trainer") or {}), spec.get("trainer") or {}),
+        "trainer": trainer,
         "data": data,
     }
     if spec.get("init_from"):
         out["policy"]["init_from"] = str(RUNS_ROOT / spec["init_from"])
+    return out
+
+
+#: How a budget of params.yaml's ``budgets`` is measured: training samples seen, epochs (the
+#: paper's equal 2,000 epochs; equal samples on the same data) or wall-clock minutes here.
+BUDGET_MEASURES = ("samples", "epochs", "minutes")
+#: Run keys that are not passed to the trainer (``budget`` names a ``budgets`` entry).
+RUN_KEYS = ("policy", "params", "trainer", "data", "init_from", "budget", "seed")
+
+
+def budget_of(name: str, budgets: Mapping[str, Any] | None) -> tuple[str, float]:
+    """``(measure, value)`` of budget ``name`` of params.yaml's ``budgets`` (one measure each)."""
+    budgets = dict(budgets or {})
+    if name not in budgets:
+        raise ValueError(f"budget {name!r} is not in params.yaml's budgets {sorted(budgets)}")
+    spec = dict(budgets[name] or {})
+    if len(spec) != 1 or next(iter(spec)) not in BUDGET_MEASURES:
+        raise ValueError(f"budgets.{name} must hold exactly one of {list(BUDGET_MEASURES)}, got {spec!r}")
+    measure, value = next(iter(spec.items()))
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or value <= 0:
+        raise ValueError(f"budgets.{name}.{measure} must be a positive number, got {value!r}")
+    return measure, float(value)
+
+
+def apply_budget(trainer: dict[str, Any], run: str, spec: Mapping[str, Any],
+                 budgets: Mapping[str, Any] | None) -> dict[str, Any]:
+    """The trainer section of a run with a ``budget``: the one budget of its comparison group
+    replaces the stopping rules, so the group's runs cannot differ in it (a run that also sets
+    ``max_steps`` or ``time_budget_min`` is an error). ``samples`` become ``max_steps`` at the
+    run's batch size, ``epochs`` the trainer's ``epochs``, both with no time limit; ``minutes``
+    become ``time_budget_min``."""
+    own = sorted(set(spec.get("trainer") or {}) & {"max_steps", "time_budget_min"})
+    if own:
+        raise ValueError(f"run {run!r} has budget {spec['budget']!r} and sets trainer {own} too; the budget "
+                         "decides when the group's runs stop (change budgets.<name> instead)")
+    measure, value = budget_of(str(spec["budget"]), budgets)
+    out = dict(trainer)
+    if measure == "samples":
+        out["max_steps"] = max(1, math.ceil(value / int(out.get("batch_size", 1))))
+        out["time_budget_min"] = None
+    elif measure == "epochs":
+        out["epochs"], out["max_steps"], out["time_budget_min"] = max(1, math.ceil(value)), None, None
+    else:
+        out["max_steps"], out["time_budget_min"] = None, value
     return out
 
 

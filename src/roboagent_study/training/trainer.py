@@ -51,7 +51,8 @@ def snapshot_name(minutes: float) -> str:
 
 
 METRICS = "metrics.csv"
-METRIC_COLUMNS = ("epoch", "step", "train_loss", "val_loss", "lr", "samples_per_s", "wall_s", "grad_norm")
+METRIC_COLUMNS = ("epoch", "step", "train_loss", "val_loss", "lr", "samples_per_s", "wall_s", "grad_norm",
+                  "samples", "epochs_seen")
 
 #: Trainer options that may differ when resuming; every other one must match the checkpoint.
 RESUMABLE_CHANGES = frozenset({
@@ -430,6 +431,10 @@ class Trainer:
             return
         path = self.run_dir / METRICS
         columns = METRIC_COLUMNS + tuple(f"train_{k}" for k in self.policy.log_keys)
+        # Training samples seen so far (the report's budget measure): whole epochs plus this one's batches.
+        per_epoch = len(self.sampler) * self.dist.world_size
+        row.setdefault("samples", self.epoch * per_epoch + min(per_epoch, self.step_in_epoch * self.cfg.batch_size))
+        row.setdefault("epochs_seen", row["samples"] / max(1, per_epoch))
         new = not path.exists()
         with path.open("a", newline="") as f:
             w = csv.DictWriter(f, fieldnames=columns)
