@@ -108,11 +108,37 @@ def test_a_crashing_worker_is_reported_and_a_rerun_fills_the_gap(tmp_path, tiny_
     assert len(read_rows(tmp_path / "episodes.csv")) == 3
 
 
-def test_a_policy_exception_is_reported_with_task_and_seed(tmp_path, tiny_config):
+def test_a_policy_exception_is_a_failure_row_with_its_error(tmp_path, tiny_config):
     res = evaluate(tiny_config(episodes=1, horizon=3), CrashingSource("plunge_toaster", hard=False), tmp_path)
     err, = res.errors
     assert err["unit"] == "plunge_toaster" and "policy failure" in err["error"] and "Traceback" in err["traceback"]
-    assert [r["task"] for r in res.rows] == ["slide_open_drawer"]
+    rows = {r["task"]: r for r in read_rows(tmp_path / "episodes.csv")}
+    assert sorted(rows) == ["plunge_toaster", "slide_open_drawer"]      # the failed episode stays in the rows
+    failed = rows["plunge_toaster"]
+    assert failed["success"] == 0 and "policy failure" in failed["error"] and rows["slide_open_drawer"]["error"] == ""
+    # a rerun does not retry a failure: it is an outcome, not a gap
+    assert evaluate(tiny_config(episodes=1, horizon=3), CrashingSource("plunge_toaster", hard=False),
+                    tmp_path).skipped == 2
+
+
+class _FailingBatch:
+    """A batched policy whose ``act_batch`` raises: every episode of the batch fails."""
+
+    name = "failing"
+
+    def reset(self):
+        pass
+
+    def act_batch(self, obs):
+        raise RuntimeError("batch policy failure")
+
+
+def test_a_lockstep_batch_that_raises_gives_failure_rows(tmp_path, tiny_config):
+    cfg = tiny_config(episodes=2, horizon=3, envs_per_worker=4)
+    res = evaluate(cfg, InProcessSource(_FailingBatch(), method="failing", batched=True), tmp_path, embeddings=None)
+    assert len(res.errors) == 4 and len(res.rows) == 4
+    assert all(r["success"] == 0 and "batch policy failure" in r["error"] for r in res.rows)
+    assert [(r["task"], r["episode"]) for r in res.rows] == [(t, e) for t in RELIABLE for e in range(2)]
 
 
 def test_cli_smoke(tmp_path, capsys):

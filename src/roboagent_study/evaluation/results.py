@@ -24,11 +24,13 @@ reset_s           scene layout and settling, rendering excluded
 render_s          camera rendering
 sim_s             physics and success checks (``env.step`` less rendering)
 policy_s          the policy's ``act`` / share of ``act_batch``
+error             the exception of an episode that raised (a failure row), else empty
 ================  ===========================================================================
 
 Rows are appended as whole lines as episodes finish (``EpisodeLog``), so a killed run keeps
-every finished episode. Episodes that crashed are not rows: they go to ``errors.csv`` (with task, seed and the
-traceback), so a rerun with resume evaluates exactly what is missing.
+every finished episode. An episode that raised is a failure row (``error`` set) and also goes to
+``errors.csv`` with its traceback; what could not run at all (no env, a dead worker) is only in
+``errors.csv``, so a rerun with resume evaluates exactly what is missing.
 """
 
 from __future__ import annotations
@@ -44,7 +46,7 @@ from typing import Any
 EPISODE_COLUMNS = (
     "method", "run", "kind", "task", "skill", "activity", "level", "condition", "episode", "seed",
     "success", "steps", "tasks_completed", "n_tasks", "blocked_views", "perturbation",
-    "wall_s", "reset_s", "render_s", "sim_s", "policy_s",
+    "wall_s", "reset_s", "render_s", "sim_s", "policy_s", "error",
 )
 #: Columns that depend on the machine's speed, not on what happened.
 TIMING_COLUMNS = ("wall_s", "reset_s", "render_s", "sim_s", "policy_s")

@@ -12,11 +12,12 @@
               ─► summary.json, timing.json, tables (metrics) ─► EvalResult
 
 A *policy source* is plain data that builds the policy in the worker: ``policy_loader.PolicySpec``
-(attributes ``method``, ``run``, ``batched`` and a ``build()`` method). An exception in an
-episode is caught in the worker and reported with its task and seed; a worker process that
-dies (segfault, ``os._exit``) is detected, the episode it was running is reported the same
-way, and a fresh worker takes over the remaining jobs. Crashed episodes are not rows, so a
-rerun (resume) evaluates only them.
+(attributes ``method``, ``run``, ``batched`` and a ``build()`` method). An episode that raises
+(the policy's actions, the simulator under them) is a *failure*: a row with success 0 and the
+exception in its ``error`` column, so no outcome leaves the rows; its traceback also goes to
+``errors.csv``. What is not the episode's doing is not a row, only an ``errors.csv`` entry that
+a rerun (resume) retries: envs that cannot be built (no GL context) and a worker process that
+dies (segfault, ``os._exit``; detected, and a fresh worker takes over the remaining jobs).
 """
 
 from __future__ import annotations
@@ -37,9 +38,10 @@ import numpy as np
 
 from ..sim.env import DEFAULT_IMAGE_HW
 from ..sim.tasks import get_task
+from .conditions import blocked_views
 from .config import EvalConfig
 from .metrics import summary, timing_summary
-from .plan import EpisodeSpec, group_jobs, plan_episodes
+from .plan import EpisodeSpec, condition_seed, group_jobs, plan_episodes
 from .results import EpisodeLog
 from .rollout import LangFn, make_env, run_episode, run_lockstep, zero_lang
 from .video import VideoRecorder
@@ -53,7 +55,8 @@ class EvalResult:
     """What ``evaluate`` did.
 
     out_dir: the results folder.  rows: every row in ``episodes.csv`` (resumed and new).
-    new_rows: rows of this call.  errors: episodes that crashed (not rows).
+    new_rows: rows of this call (an episode that raised is a failure row with its ``error``).
+    errors: every episode that raised or could not run (``errors.csv``, with tracebacks).
     skipped: episodes already in ``episodes.csv``.  timing: ``metrics.timing_summary`` of the
     new rows over this call's elapsed time.  videos: files written.
     """
@@ -108,6 +111,20 @@ def _error(source, spec: EpisodeSpec, err: str, tb: str = "") -> dict[str, Any]:
                 condition=spec.condition, episode=spec.episode, seed=spec.seed, error=err, traceback=tb)
 
 
+def failure_row(spec: EpisodeSpec, error: str) -> dict[str, Any]:
+    """The row of an episode that raised: a failure (nothing completed), the error kept."""
+    if spec.kind == "task":
+        task = get_task(spec.unit)
+        names = dict(task=task.name, skill=task.skill, activity=";".join(task.activities))
+    else:
+        names = dict(task="", skill="", activity=spec.unit)
+    views = blocked_views(spec.condition, np.random.default_rng(condition_seed(spec.seed, spec.condition)))
+    return dict(kind=spec.kind, **names, level=spec.level, condition=spec.condition, episode=spec.episode,
+                seed=spec.seed, success=0, steps=0, tasks_completed=0, n_tasks=len(spec.tasks),
+                blocked_views=";".join(views), perturbation="", wall_s=0.0, reset_s=0.0, render_s=0.0, sim_s=0.0,
+                policy_s=0.0, error=error)
+
+
 class _JobRunner:
     """Runs jobs with one policy and reusable envs (one per lockstep slot); used by the workers
     and by the in-process path alike."""
@@ -127,7 +144,7 @@ class _JobRunner:
         return self.envs[:len(specs)]
 
     def _label(self, row: dict[str, Any]) -> dict[str, Any]:
-        return {"method": self.source.method, "run": self.source.run, **row}
+        return {"method": self.source.method, "run": self.source.run, "error": "", **row}
 
     def run(self, job: list[EpisodeSpec]) -> tuple[list[dict], list[dict]]:
         rows: list[dict] = []
@@ -145,20 +162,34 @@ class _JobRunner:
                 recorder = VideoRecorder(stem, title, self.setup.video_scale)
             try:
                 rows.append(self._label(run_episode(envs[0], self.policy, spec, self.lang_of, recorder)))
-            except Exception as err:  # noqa: BLE001 -- reported with the episode
+            except Exception as err:  # noqa: BLE001 -- a failure, reported with the episode
                 errors.append(_error(self.source, spec, repr(err), traceback.format_exc()))
+                rows.append(self._label(failure_row(spec, repr(err))))
             return rows, errors
+
+        failed: list[dict] = []
 
         def on_error(spec, err):
             errors.append(_error(self.source, spec, repr(err), "".join(traceback.format_exception(err))))
+            failed.append(self._label(failure_row(spec, repr(err))))
 
         try:
             rows = [self._label(r) for r in run_lockstep(envs, self.policy, job, self.lang_of, on_error)]
-        except Exception as err:  # noqa: BLE001 -- the policy itself failed: the whole batch
+        except Exception as err:  # noqa: BLE001 -- the policy itself failed: the whole batch fails
             done = {e["episode"] for e in errors}
-            errors += [_error(self.source, s, repr(err), traceback.format_exc()) for s in job if s.episode not in done]
+            rest = [s for s in job if s.episode not in done]
+            errors += [_error(self.source, s, repr(err), traceback.format_exc()) for s in rest]
+            failed += [self._label(failure_row(s, repr(err))) for s in rest]
             rows = []
+        # plan order: the batch's rows, each failure in its slot
+        order = {s.key: i for i, s in enumerate(job)}
+        rows = sorted(rows + failed, key=lambda r: order.get(_key_of(r), len(order)))
         return rows, errors
+
+
+def _key_of(row: Mapping[str, Any]) -> tuple:
+    unit = row["task"] if row["kind"] == "task" else row["activity"]
+    return (row["kind"], unit, row["level"], row["condition"], int(row["episode"]))
 
 
 def _worker_main(wid: int, source, setup: _WorkerSetup, jobs: "mp.Queue", results: "mp.Queue") -> None:
