@@ -25,7 +25,7 @@ augment:
   results: results/augmentation
   n: 2                      # copies per trajectory; the training data's `augmented_copies` takes 0..n
   fraction: 0.4             # share of the demonstration files augmented: the stage's time (~8 min here)
-  modes: [object, background]   # copy k paints modes[k % len(modes)]
+  modes: [object, background]   # a trajectory's copies cycle through these from a per-trajectory start
   # prompts / object_prompts: the text-prompt banks (default: augment/config.py DEFAULT_PROMPTS,
   # e.g. "a wooden cutting board", "blue tiles"; DEFAULT_OBJECT_PROMPTS, e.g. "a red ceramic bowl")
   segmenter: region_growing     # or sam (+ sam_checkpoint: path)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from roboagent_study.augment.inpaint import Inpainter, ProceduralInpainter, parse_prompt, texture
-from roboagent_study.augment.pipeline import Backends, analyse_trial, augment_copy
+from roboagent_study.augment.pipeline import Backends, analyse_trial, augment_copy, mode_offset
 from roboagent_study.augment.segment import ObjectPrompt, RegionGrowingSegmenter, SegmentationInput, Segmenter
 from roboagent_study.augment.tracking import VoxelSelection, held_steps, object_poses
 from roboagent_study.constants import CAMERAS
@@ -143,9 +143,10 @@ def test_pipeline_accepts_stub_backends(recorded, backends, cfg):
     stub = Backends(backends.robot, StubSegmenter(), StubInpainter())
     c = dataclasses.replace(cfg, background_fraction=1.0)
     analysis = analyse_trial(trial, stub, c)
-    for k, mode in enumerate(c.modes):
+    for k in range(len(c.modes)):
         res = augment_copy(trial, analysis, stub, c, "stub", k)
-        assert res.plan.mode == mode and res.trial.attrs["augment_segmenter"] == "stub"
+        assert res.plan.mode == c.modes[(k + mode_offset(c, "stub")) % len(c.modes)]
+        assert res.trial.attrs["augment_segmenter"] == "stub"
         for cam in CAMERAS:
             img, painted = res.trial.rgb(cam), res.painted[cam]
             assert (img[painted] == (0, 255, 0)).all()

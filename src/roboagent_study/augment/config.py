@@ -48,7 +48,8 @@ class AugmentConfig:
         of its relative path falls below it, so the files of a smaller fraction are among those of
         a larger one. The analysis of a trajectory (masks, tracking) costs far more than painting
         its copies, so this is the knob that sets the stage's time.
-    modes: copy ``k`` uses ``modes[k % len(modes)]``; each of ``object``, ``background``, ``both``.
+    modes: the modes copies cycle through, from a per-trajectory start (``pipeline.plan_copy``);
+        each of ``object``, ``background``, ``both``.
     prompts: text prompts for the background (one is drawn per copy).
     object_prompts: text prompts for the interaction object; empty = use ``prompts``.
     seed: base seed; the prompt, region choice and texture of copy ``k`` of a trajectory depend

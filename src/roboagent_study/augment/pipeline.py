@@ -9,7 +9,7 @@ Per trajectory (:func:`analyse_trial`, shared by all copies)::
 
 Per copy ``k`` (:func:`augment_copy`)::
 
-    mode = modes[k % len(modes)]; prompt(s) drawn per trajectory; seeds from (seed, id, k)
+    mode = modes[(k + per-trajectory offset) % len(modes)]; prompt(s) drawn per trajectory; seeds from (seed, id, k)
     object mode:     paint the object mask, texture in the object's frame
     background mode: choose background regions (tracking.VoxelSelection), texture in the world
     robot pixels (FK mask, dilated) are never painted; actions and proprioception are the
@@ -252,20 +252,29 @@ class CopyPlan:
 
 def plan_copy(cfg: AugmentConfig, trajectory_id: str, copy: int) -> CopyPlan:
     """The prompt, mode and seeds of copy ``copy``; copies of one trajectory cycle through a
-    per-trajectory shuffle of each prompt bank, so N <= bank size copies all differ."""
+    per-trajectory shuffle of each prompt bank, so N <= bank size copies all differ.
+
+    The modes cycle from a per-trajectory start (``mode_offset``), not from copy 0: so every copy
+    index mixes the modes the same way over the same files, and training on copies 0..k-1 (the
+    augmentation-count ablation) changes how many copies there are, not which kind."""
     base = prompt_seed(cfg.seed, trajectory_id)
     rng = np.random.default_rng([base, 0])
     bg = rng.permutation(len(cfg.prompts))
     ob = rng.permutation(len(cfg.object_prompts))
     return CopyPlan(
         copy=copy,
-        mode=cfg.modes[copy % len(cfg.modes)],
+        mode=cfg.modes[(copy + mode_offset(cfg, trajectory_id)) % len(cfg.modes)],
         object_prompt=cfg.object_prompts[ob[copy % len(ob)]],
         background_prompt=cfg.prompts[bg[copy % len(bg)]],
         object_seed=prompt_seed(cfg.seed, trajectory_id, copy, "object"),
         background_seed=prompt_seed(cfg.seed, trajectory_id, copy, "background"),
         selection_seed=prompt_seed(cfg.seed, trajectory_id, copy, "selection"),
     )
+
+
+def mode_offset(cfg: AugmentConfig, trajectory_id: str) -> int:
+    """Where a trajectory's copies start in ``cfg.modes`` (a stable hash of the seed and the id)."""
+    return prompt_seed(cfg.seed, trajectory_id, "mode") % len(cfg.modes)
 
 
 def surface_normals(points: np.ndarray) -> np.ndarray:
