@@ -98,3 +98,72 @@ def test_config_from_params_finds_runs_task_sets_and_init(tiny_params):
         config_from_params(params, "sub")
     with pytest.raises(ValueError, match=r"unknown run 'x'; runs in params.yaml: \['more', 'sub', 'tuned'\]"):
         config_from_params(params, "x")
+
+
+def _budget_params(tiny_params, **runs):
+    return {"policies": {"mt_act": tiny_params}, "trainer": {"batch_size": 8, "time_budget_min": 16, "seed": 0},
+            "training_data": {"kind": "synthetic"},
+            "budgets": {"main": {"samples": 100}, "short": {"minutes": 2}, "paper": {"epochs": 2000}},
+            "runs": runs}
+
+
+def test_a_budget_replaces_the_stopping_rules_of_every_run_of_its_group(tiny_params):
+    from roboagent_study.training.train import config_from_params
+
+    params = _budget_params(tiny_params, a={"policy": "mt_act", "budget": "main"},
+                            b={"policy": "mt_act", "budget": "main", "trainer": {"batch_size": 4, "lr": 3e-4}},
+                            c={"policy": "mt_act", "budget": "short"}, d={"policy": "mt_act", "budget": "paper"},
+                            e={"policy": "mt_act"})
+    a, b = (config_from_params(params, r)["trainer"] for r in "ab")
+    # equal samples at any batch size, and no time limit left to cut one run short
+    assert (a["max_steps"] * a["batch_size"], b["max_steps"] * b["batch_size"]) == (104, 100)
+    assert a["time_budget_min"] is None and b["time_budget_min"] is None
+    c = config_from_params(params, "c")["trainer"]
+    assert c["time_budget_min"] == 2 and c["max_steps"] is None
+    d = config_from_params(params, "d")["trainer"]
+    assert d["epochs"] == 2000 and d["max_steps"] is None and d["time_budget_min"] is None
+    assert config_from_params(params, "e")["trainer"]["time_budget_min"] == 16   # no budget: as before
+
+
+@pytest.mark.parametrize("spec, budgets, message", [
+    ({"budget": "main", "trainer": {"max_steps": 5}}, None,
+     r"run 'r' has budget 'main' and sets trainer \['max_steps'\] too"),
+    ({"budget": "nope"}, None, r"budget 'nope' is not in params.yaml's budgets \['main', 'paper', 'short'\]"),
+    ({"budget": "main"}, {"main": {"samples": 10, "minutes": 2}}, "budgets.main must hold exactly one of"),
+    ({"budget": "main"}, {"main": {"samples": -1}}, r"budgets.main.samples must be a positive number, got -1"),
+    ({"seeds": [0, 0]}, None, r"runs.r.seeds must be a non-empty list of distinct integers, got \[0, 0\]"),
+])
+def test_bad_budgets_and_seeds_are_refused(spec, budgets, message, tiny_params):
+    from roboagent_study.training.train import config_from_params
+
+    params = _budget_params(tiny_params, r={"policy": "mt_act", **spec})
+    if budgets is not None:
+        params["budgets"] = budgets
+    with pytest.raises(ValueError, match=message):
+        config_from_params(params, "r")
+
+
+def test_seeds_train_one_run_per_seed_in_its_folder(tiny_params, tmp_path, capsys):
+    import yaml
+
+    from roboagent_study.training.train import config_from_params, run_seeds
+
+    params = {"policies": {"mt_act": tiny_params}, "budgets": {"main": {"samples": 8}},
+              "trainer": {"batch_size": 4, "progress": False, "device": "cpu", "seed": 0},
+              "training_data": {"kind": "synthetic", "val_fraction": 0.25, "n_samples": 8},
+              "runs": {"multi": {"policy": "mt_act", "budget": "main", "seeds": [3, 5]}}}
+    assert run_seeds(params, "multi") == [3, 5] and config_from_params(params, "multi")["trainer"]["seed"] == 3
+    path = tmp_path / "params.yaml"
+    path.write_text(yaml.safe_dump(params))
+    run = tmp_path / "runs" / "multi"
+    assert main(["--from-params", "multi", "--params", str(path), "--run-dir", str(run)]) == 0
+    out = capsys.readouterr().out
+    assert "seed 3: trained 2 steps" in out and "seed 5: trained 2 steps" in out
+    assert (run / "last.pt").is_file() and (run / "seed5" / "last.pt").is_file()
+    seeds = [json.loads((d / "run_config.json").read_text())["config"]["trainer"]["seed"] for d in (run, run / "seed5")]
+    assert seeds == [3, 5]
+    # the trainer logs the training samples seen (the report's budget measure): 2 steps of 4 over 6 samples
+    import pandas as pd
+
+    last = pd.read_csv(run / "metrics.csv").iloc[-1]
+    assert (last["samples"], last["epochs_seen"]) == (6, 1.0)

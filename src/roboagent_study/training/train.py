@@ -146,8 +146,8 @@ def config_from_params(params: Mapping[str, Any], run: str) -> dict[str, Any]:
     trainer = deep_merge(dict(params.get("trainer") or {}), spec.get("trainer") or {})
     if spec.get("budget") is not None:
         trainer = apply_budget(trainer, run, spec, params.get("budgets"))
-    if spec.get("seed") is not None:
-        trainer["seed"] = int(spec["seed"])
+    seeds = run_seeds(params, run)
+    trainer["seed"] = seeds[0]
     out = {
         "policy": {"name": policy, "params": deep_merge(policies[policy], spec.get("params") or {})},
         "trainer": trainer,
@@ -161,8 +161,36 @@ def config_from_params(params: Mapping[str, Any], run: str) -> dict[str, Any]:
 #: How a budget of params.yaml's ``budgets`` is measured: training samples seen, epochs (the
 #: paper's equal 2,000 epochs; equal samples on the same data) or wall-clock minutes here.
 BUDGET_MEASURES = ("samples", "epochs", "minutes")
-#: Run keys that are not passed to the trainer (``budget`` names a ``budgets`` entry).
-RUN_KEYS = ("policy", "params", "trainer", "data", "init_from", "budget", "seed")
+#: Where a run's further training seeds go, inside its own folder: ``runs/<run>/seed<k>``.
+SEED_DIR = "seed{seed}"
+
+
+def run_seeds(params: Mapping[str, Any], run: str) -> list[int]:
+    """The training seeds of run ``run``: its ``seeds`` list (several seeds of one run, each
+    trained on the same data and evaluated on the same episodes), else the trainer's ``seed``."""
+    spec = {}
+    for section in RUN_SECTIONS:
+        spec = dict((params.get(section) or {}).get(run) or spec)
+    seeds = spec.get("seeds")
+    if seeds is None:
+        trainer = deep_merge_trainer(params, spec)
+        return [int(trainer.get("seed", 0))]
+    if (not isinstance(seeds, (list, tuple)) or not seeds or len(set(seeds)) != len(seeds)
+            or not all(isinstance(x, int) and not isinstance(x, bool) for x in seeds)):
+        raise ValueError(f"runs.{run}.seeds must be a non-empty list of distinct integers, got {seeds!r}")
+    return [int(x) for x in seeds]
+
+
+def deep_merge_trainer(params: Mapping[str, Any], spec: Mapping[str, Any]) -> dict[str, Any]:
+    from roboagent_study.params import deep_merge
+
+    return deep_merge(dict(params.get("trainer") or {}), dict(spec.get("trainer") or {}))
+
+
+def seed_run_dir(run_dir: str | os.PathLike, seeds: Sequence[int], seed: int) -> Path:
+    """Where seed ``seed`` of a run trains: the run folder itself for its first seed (so a run of
+    one seed looks as before), ``<run_dir>/seed<k>`` for the others."""
+    return Path(run_dir) if seed == seeds[0] else Path(run_dir) / SEED_DIR.format(seed=seed)
 
 
 def budget_of(name: str, budgets: Mapping[str, Any] | None) -> tuple[str, float]:
@@ -228,26 +256,42 @@ def _init_distributed(config: Mapping[str, Any]) -> bool:
     return True
 
 
+def seed_configs(config: Mapping[str, Any], seeds: Sequence[int], run_dir: str | os.PathLike):
+    """``(seed, config, run folder)`` of every training seed of one run."""
+    import copy
+
+    for seed in seeds:
+        c = copy.deepcopy(dict(config))
+        c["trainer"] = {**dict(c.get("trainer") or {}), "seed": int(seed)}
+        yield seed, c, seed_run_dir(run_dir, seeds, seed)
+
+
 def run_from_args(args: argparse.Namespace) -> int:
+    seeds = None
     if getattr(args, "from_params", None):
         from roboagent_study.params import load_params
 
-        config = config_from_params(load_params(args.params, args.scale), args.from_params)
+        params = load_params(args.params, args.scale)
+        config = config_from_params(params, args.from_params)
+        seeds = run_seeds(params, args.from_params)
     else:
         config = load_config_file(args.config)
+    seeds = seeds or [int(dict(config.get("trainer") or {}).get("seed", 0))]
     distributed = _init_distributed(config)
     try:
         data = args.data[0] if args.data and len(args.data) == 1 else args.data
-        result = run_training(config, data, args.run_dir, resume=args.resume)
+        results = [(seed, run_training(c, data, d, resume=args.resume))
+                   for seed, c, d in seed_configs(config, seeds, args.run_dir)]
     finally:
         if distributed:
             import torch.distributed as dist
 
             dist.destroy_process_group()
     if int(os.environ.get("RANK", "0")) == 0:
-        best = "none" if result.best_metric is None else f"{result.best_metric:.5f}"
-        print(f"trained {result.global_step} steps ({result.stop_reason}); best {best}; "
-              f"last checkpoint {result.last_checkpoint}")
+        for seed, result in results:
+            best = "none" if result.best_metric is None else f"{result.best_metric:.5f}"
+            print(f"seed {seed}: trained {result.global_step} steps ({result.stop_reason}); best {best}; "
+                  f"last checkpoint {result.last_checkpoint}")
     return 0
 
 
