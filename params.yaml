@@ -148,44 +148,66 @@ training_data:
 task_sets:
   ablation: [pick_butter_drawer, place_butter_table, slide_open_drawer, slide_close_drawer,
              flap_open_oven, flap_close_oven, uncap_jar, cap_jar]   # 8 tasks, 7 skills
+  # L2 of the main comparison: half of the 38 training tasks with all 12 skills (the 8 ablation tasks
+  # + plunge, wipe, slide-in / -out bowl and more picks and places), every activity's tasks among them
+  l2_main: [pick_butter_drawer, place_butter_table, slide_open_drawer, slide_close_drawer, flap_open_oven,
+            flap_close_oven, uncap_jar, cap_jar, plunge_toaster, wipe_counter_r2l, slide_in_bowl, slide_out_bowl,
+            pick_bowl_table, pick_lid_table, pick_teabag_jar, pick_towel_oven, place_bowl_drawer, place_lid_table,
+            place_teabag_mug]
   heat_soup: [flap_open_oven, pick_bowl_table, slide_in_bowl, flap_close_oven]
 
+# The training budget of each comparison group (training/train.py apply_budget): every run naming
+# a budget stops by it alone (a run cannot set max_steps / time_budget_min besides), so a group's
+# runs cannot differ in it. One measure each: `samples` (training samples seen: equal compute on
+# every method, the same number of updates at batch 8), `epochs` (the paper's equal 2,000 epochs)
+# or `minutes` (wall time on this machine). The report tables each run's samples, epochs, steps and
+# minutes and flags a group whose runs did not get the same.
+budgets:
+  # MT-ACT ~45 samples/s on 2 cores, VIL / CACTI ~130, RT-1 / BeT ~55: 40k samples (5,000 steps, as
+  # much as MT-ACT's 16 min gave before) are ~15 / 5 / 12 min a run, ~65 min for the six
+  main: {samples: 40000}
+  ablation: {samples: 5600}      # ~2 min of MT-ACT on the 8 ablation tasks (700 steps)
+  heat_soup: {samples: 4000}     # single-task ACT per task and the one policy for the activity (500 steps)
+  plasticity: {samples: 4800}    # fine-tuning vs the new task's single-task policy (600 steps)
+
 # Training runs (DVC stage train@<run>): a policy of `policies` plus overrides of its params, the
-# trainer and the training data. Budgets are wall-clock minutes on the 2-core machine.
+# trainer and the training data; `budget` names its group's budget (above); `seeds: [0, 1, 2]`
+# trains one run per seed (the first in runs/<run>, the others in runs/<run>/seed<k>; evaluate
+# them with an eval of `checkpoint: seed<k>/best.pt` and list them in `report.seeds`).
 runs:
-  mt_act: {policy: mt_act, trainer: {snapshot_minutes: [4, 10]}}   # the universal policy
-  mt_act_noaug: {policy: mt_act, data: {augmented_copies: 0}}
+  mt_act: {policy: mt_act, budget: main, trainer: {snapshot_minutes: [4, 10]}}   # the universal policy
+  mt_act_noaug: {policy: mt_act, budget: main, data: {augmented_copies: 0}}
   # baselines (paper: VIL and RT-1 without augmentation, CACTI with its scene augmentations)
-  vil: {policy: vil, data: {augmented_copies: 0}, trainer: {time_budget_min: 4, lr: 3.0e-4}}
-  cacti: {policy: cacti, trainer: {time_budget_min: 4, lr: 3.0e-4}}
-  rt1: {policy: rt1, data: {augmented_copies: 0}, trainer: {time_budget_min: 4}}
-  bet: {policy: bet, data: {augmented_copies: 0}, trainer: {time_budget_min: 4}}
-  # ablations, on the 8 ablation tasks at one short budget (abl_base: chunk 20, FiLM, 2 copies): 2 min
-  # each keeps the whole study inside the 180-min budget. A 2-minute run needs a faster start: lr 3e-4
-  # with 50 warm-up steps reached validation loss 0.316 against 0.373 for the long runs' 1e-4 / 200.
-  abl_base: {policy: mt_act, data: {tasks: $ablation}, trainer: {time_budget_min: 2, lr: 3.0e-4, warmup_steps: 50}}
-  abl_film_off: {policy: mt_act, params: {film: false}, data: {tasks: $ablation}, trainer: {time_budget_min: 2, lr: 3.0e-4, warmup_steps: 50}}
-  abl_chunk10: {policy: mt_act, params: {chunk_size: 10}, data: {tasks: $ablation}, trainer: {time_budget_min: 2, lr: 3.0e-4, warmup_steps: 50}}
-  abl_chunk40: {policy: mt_act, params: {chunk_size: 40}, data: {tasks: $ablation}, trainer: {time_budget_min: 2, lr: 3.0e-4, warmup_steps: 50}}
-  abl_aug0: {policy: mt_act, data: {tasks: $ablation, augmented_copies: 0}, trainer: {time_budget_min: 2, lr: 3.0e-4, warmup_steps: 50}}
-  abl_aug1: {policy: mt_act, data: {tasks: $ablation, augmented_copies: 1}, trainer: {time_budget_min: 2, lr: 3.0e-4, warmup_steps: 50}}
+  vil: {policy: vil, budget: main, data: {augmented_copies: 0}, trainer: {lr: 3.0e-4}}
+  cacti: {policy: cacti, budget: main, trainer: {lr: 3.0e-4}}
+  rt1: {policy: rt1, budget: main, data: {augmented_copies: 0}}
+  bet: {policy: bet, budget: main, data: {augmented_copies: 0}}
+  # ablations, on the 8 ablation tasks at one short budget (abl_base: chunk 20, FiLM, 2 copies). A short
+  # run needs a faster start: lr 3e-4 with 50 warm-up steps reached validation loss 0.316 against
+  # 0.373 for the long runs' 1e-4 / 200.
+  abl_base: {policy: mt_act, budget: ablation, data: {tasks: $ablation}, trainer: {lr: 3.0e-4, warmup_steps: 50}}
+  abl_film_off: {policy: mt_act, budget: ablation, params: {film: false}, data: {tasks: $ablation}, trainer: {lr: 3.0e-4, warmup_steps: 50}}
+  abl_chunk10: {policy: mt_act, budget: ablation, params: {chunk_size: 10}, data: {tasks: $ablation}, trainer: {lr: 3.0e-4, warmup_steps: 50}}
+  abl_chunk40: {policy: mt_act, budget: ablation, params: {chunk_size: 40}, data: {tasks: $ablation}, trainer: {lr: 3.0e-4, warmup_steps: 50}}
+  abl_aug0: {policy: mt_act, budget: ablation, data: {tasks: $ablation, augmented_copies: 0}, trainer: {lr: 3.0e-4, warmup_steps: 50}}
+  abl_aug1: {policy: mt_act, budget: ablation, data: {tasks: $ablation, augmented_copies: 1}, trainer: {lr: 3.0e-4, warmup_steps: 50}}
   # Success against data size (beyond the paper; not in the default study, for its time budget): add
-  #   abl_frac25: {policy: mt_act, data: {tasks: $ablation, augmented_copies: 0, trajectory_fraction: 0.25},
-  #                trainer: {time_budget_min: 2, lr: 3.0e-4, warmup_steps: 50}}
+  #   abl_frac25: {policy: mt_act, budget: ablation, data: {tasks: $ablation, augmented_copies: 0,
+  #                trajectory_fraction: 0.25}, trainer: {lr: 3.0e-4, warmup_steps: 50}}
   # with an eval `abl_frac25: {run: abl_frac25, levels: [L1], tasks: $ablation, episodes: 5}` and
   # `report.data_size: {0.25: abl_frac25, 1.0: abl_aug0}`.
   # single vs multi-task on Heat Soup: one single-task ACT per task, one policy for the activity
-  sta_flap_open_oven: {policy: single_task_act, data: {tasks: [flap_open_oven]}, trainer: {time_budget_min: 1.5}}
-  sta_pick_bowl_table: {policy: single_task_act, data: {tasks: [pick_bowl_table]}, trainer: {time_budget_min: 1.5}}
-  sta_slide_in_bowl: {policy: single_task_act, data: {tasks: [slide_in_bowl]}, trainer: {time_budget_min: 1.5}}
-  sta_flap_close_oven: {policy: single_task_act, data: {tasks: [flap_close_oven]}, trainer: {time_budget_min: 1.5}}
-  heat_soup_multi: {policy: mt_act, data: {tasks: $heat_soup}, trainer: {time_budget_min: 2}}
+  sta_flap_open_oven: {policy: single_task_act, budget: heat_soup, data: {tasks: [flap_open_oven]}}
+  sta_pick_bowl_table: {policy: single_task_act, budget: heat_soup, data: {tasks: [pick_bowl_table]}}
+  sta_slide_in_bowl: {policy: single_task_act, budget: heat_soup, data: {tasks: [slide_in_bowl]}}
+  sta_flap_close_oven: {policy: single_task_act, budget: heat_soup, data: {tasks: [flap_close_oven]}}
+  heat_soup_multi: {policy: mt_act, budget: heat_soup, data: {tasks: $heat_soup}}
 
 # Runs on the plasticity task's data (DVC stage train_plasticity@<run>).
 plasticity_runs:
   # a single-task policy on the augmented new-task data only
-  sta_place_toast_oven: {policy: single_task_act, data: {dirs: [data/plasticity, data/plasticity_aug]},
-                         trainer: {time_budget_min: 1.5}}
+  sta_place_toast_oven: {policy: single_task_act, budget: plasticity,
+                         data: {dirs: [data/plasticity, data/plasticity_aug]}}
 
 # Runs that start from another run's weights and normalisation (DVC stage finetune@<run>).
 finetune_runs:
@@ -195,7 +217,8 @@ finetune_runs:
     init_from: mt_act
     data: {dirs: [data/roboset_sim, data/augmented, data/plasticity, data/plasticity_aug],
            trajectory_fraction: 0.1, task_fractions: {place_toast_oven: 1.0}}
-    trainer: {time_budget_min: 2, warmup_steps: 0, lr: 5.0e-5}
+    budget: plasticity
+    trainer: {warmup_steps: 0, lr: 5.0e-5}
 
 # The new task's demonstrations (collect + augment, as for the main data).
 plasticity:
@@ -223,15 +246,16 @@ evaluation:
   videos_per_level: 2
 
 # Evaluations (DVC stage eval@<name>, rows in results/evaluation/<name>/): a training run plus
-# options over `evaluation`. Main comparisons: L1 on all 38 tasks, L2 on the 8 ablation tasks
-# (every activity has at least two of them, so the per-activity table has L2 for each).
+# options over `evaluation`. Every method is evaluated on the same episodes (a task's scene seeds
+# depend on the task, level and episode only), so the report pairs them. Main comparisons: L1 on
+# all 38 tasks, L2 on `l2_main` (19 tasks, all 12 skills; ~10 min more than the 8 ablation tasks).
 evals:
-  mt_act: {run: mt_act, tasks_by_level: {L2: [$ablation]}}
-  mt_act_noaug: {run: mt_act_noaug, tasks_by_level: {L2: [$ablation]}}
-  vil: {run: vil, tasks_by_level: {L2: [$ablation]}}
-  cacti: {run: cacti, tasks_by_level: {L2: [$ablation]}}
-  rt1: {run: rt1, tasks_by_level: {L2: [$ablation]}}
-  bet: {run: bet, tasks_by_level: {L2: [$ablation]}}
+  mt_act: {run: mt_act, tasks_by_level: {L2: [$l2_main]}}
+  mt_act_noaug: {run: mt_act_noaug, tasks_by_level: {L2: [$l2_main]}}
+  vil: {run: vil, tasks_by_level: {L2: [$l2_main]}}
+  cacti: {run: cacti, tasks_by_level: {L2: [$l2_main]}}
+  rt1: {run: rt1, tasks_by_level: {L2: [$l2_main]}}
+  bet: {run: bet, tasks_by_level: {L2: [$l2_main]}}
   # success against training time: the universal policy's weights after 4 and 10 of its 16 minutes
   mt_act_4min: {run: mt_act, checkpoint: snapshot_4min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
   mt_act_10min: {run: mt_act, checkpoint: snapshot_10min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
@@ -252,6 +276,8 @@ evals:
   plastic_new_task: {run: mt_act_plastic, levels: [L1, L2, L3], tasks: [place_toast_oven], videos_per_level: 1}
   plastic_single: {run: sta_place_toast_oven, levels: [L1, L2, L3], tasks: [place_toast_oven], videos_per_level: 0}
   plastic_activities: {run: mt_act_plastic, levels: [L1], tasks: [], activities: all, episodes: 5, videos_per_level: 0}
+  # the 38 original tasks after fine-tuning, on mt_act's L1 episodes (~6 min)
+  plastic_original: {run: mt_act_plastic, levels: [L1], videos_per_level: 0}
 
 # The figures, tables and REPORT.md (notebooks/05_report.py): which evaluation plays which role.
 report:
@@ -264,11 +290,12 @@ report:
   robustness: mt_act_robustness
   activities: mt_act_activities
   plasticity: {finetuned: plastic_new_task, single_task: plastic_single, activities_before: mt_act_activities,
-               activities_after: plastic_activities, new_task: place_toast_oven}
+               activities_after: plastic_activities, original_before: mt_act, original_after: plastic_original,
+               new_task: place_toast_oven}
   heat_soup: {single_task: [sta_flap_open_oven, sta_pick_bowl_table, sta_slide_in_bowl, sta_flap_close_oven],
               single_activity: heat_soup_multi, universal: mt_act}
   hyperparameter_runs: [mt_act, rt1]
-  training_time: {4: mt_act_4min, 10: mt_act_10min, 16: mt_act}     # minutes -> eval (L1)
+  training_time: {4: mt_act_4min, 10: mt_act_10min, final: mt_act}   # minutes -> eval (L1); final: the run's measured minutes
   data_size: {}               # trajectory fraction -> eval (L1); the data-size runs are off by default (runs)
   time_budget_min: 180        # the issue's budget for the whole default study on 2 cores
 
@@ -288,6 +315,8 @@ profiles:
       augment: {n: 1}
     task_sets:
       ablation: [pick_butter_drawer, flap_open_oven]
+      l2_main: [pick_butter_drawer, flap_open_oven]
+    budgets: {main: {samples: 48}, ablation: {samples: 48}, heat_soup: {samples: 48}, plasticity: {samples: 48}}
     training_data: {val_fraction: 0.2}
     runs:
       mt_act: {trainer: {snapshot_minutes: [1.0e-6, 2.0e-6]}}   # due at once: the snapshot evals run too
@@ -343,6 +372,11 @@ profiles:
       bet: {image_hw: [240, 424], obs_history: 10, backbone_widths: [64, 128, 256, 512], backbone_blocks: [2, 2, 2, 2],
             dim_model: 512, n_heads: 8, dim_feedforward: 1024, n_layers: 6}
     trainer: {epochs: 2000, lr: 1.0e-5, time_budget_min: null, num_threads: null, device: auto}
+    budgets:                  # the paper's measure: 2,000 epochs for every method (samples: null drops ours)
+      main: {samples: null, epochs: 2000}
+      ablation: {samples: null, epochs: 2000}
+      heat_soup: {samples: null, epochs: 2000}
+      plasticity: {samples: null, epochs: 2000}
     collect:
       demos_per_task: 200     # RoboSet(MT-ACT): 7,500 trajectories over 38 tasks
       image_size: [240, 424]

@@ -28,8 +28,8 @@ paper = paper_numbers()
 
 # %%
 rows = study.load_rows(out / "evaluation")
-tables = study.study_tables(rows, config, paper)
 training = study.training_times(out / "training")
+tables = study.study_tables(rows, config, paper, training)
 tables["search"] = study.search_table(out / "search")
 plasticity = params.get("plasticity") or {}
 tables["run_times"] = study.stage_times(

@@ -344,3 +344,29 @@ def test_stage_times_count_the_plasticity_data_and_extra_stages():
     t = study.stage_times(empty_training, {}, extra=extra)
     assert list(t["stage"]) == ["collect", "augment", "total"] and t["seconds"].iloc[-1] == 130.0
     assert study.plasticity_times(None, None) == []
+
+
+def test_the_spread_over_training_seeds_stands_beside_the_intervals():
+    cfg = report.ReportConfig.from_dict({**REPORT, "seeds": {"mt_act": ["mt_act_seed1", "mt_act_seed2"]}})
+    rows = frame(episodes("mt_act", "L1", "flap_open_oven", 8), episodes("mt_act_seed1", "L1", "flap_open_oven", 6),
+                 episodes("mt_act_seed2", "L1", "flap_open_oven", 4), episodes("mt_act", "L2", "flap_open_oven", 5))
+    t = study.seed_table(rows, cfg)
+    assert t.to_dict("records") == [{"eval": "mt_act", "level": "L1", "seeds": 3, "rates": "80% / 60% / 40%",
+                                     "spread": "40-80% over 3 seeds (sd 20.0 points)"}]   # L2 has one seed only
+    grid = report._main_grid(study.main_by_level(rows, cfg), cfg, t).set_index("eval")
+    assert grid.loc["mt_act", "L1"].endswith("; seeds 40-80% over 3 seeds (sd 20.0 points)")
+    assert "seeds" not in grid.loc["mt_act", "L2"]
+    with pytest.raises(ValueError, match="report.seeds.mt_act must list the evals of the other seeds"):
+        report.ReportConfig.from_dict({**REPORT, "seeds": {"mt_act": "mt_act_seed1"}})
+
+
+def test_the_final_weights_of_the_training_time_sweep_take_the_measured_minutes():
+    cfg = report.ReportConfig.from_dict({**REPORT, "training_time": {4: "mt_act_4min", "final": "mt_act"}})
+    rows = frame(episodes("mt_act_4min", "L1", "flap_open_oven", 2),
+                 [dict(r, run="mt_act") for r in episodes("mt_act", "L1", "flap_open_oven", 8)])
+    training = pd.DataFrame([{"run": "mt_act", "steps": 5000, "epochs": 2, "samples": 40000, "epochs_seen": 1.4,
+                              "wall_s": 870.0, "best_val_loss": 0.2}])
+    t = study.sweep_table(rows, cfg, "training_time", training=training)
+    assert list(zip(t["value"], t["eval"])) == [(4.0, "mt_act_4min"), (14.5, "mt_act")]
+    with pytest.raises(ValueError, match=r"report.data_size maps numbers to evals; \['final'\] are not numbers"):
+        report.ReportConfig.from_dict({**REPORT, "data_size": {"final": "abl_aug0"}})

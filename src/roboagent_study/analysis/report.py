@@ -21,7 +21,7 @@ import pandas as pd
 from ..sim.tasks import TASKS
 from .claims import GENERAL_RULES, NOT_EVALUATED, VERDICTS, Verdict, fmt, paper_vs_ours, power_table, rate_of
 from .stats import Rate
-from .study import DEFAULT_ROLES, HEAT_SOUP_KEYS, PLASTICITY_KEYS, SWEEPS
+from .study import DEFAULT_ROLES, FINAL, HEAT_SOUP_KEYS, PLASTICITY_KEYS, SWEEPS
 
 
 def _is_number(text: str) -> bool:
@@ -62,6 +62,8 @@ class ReportConfig:
         the eval of the same name); a role whose eval is absent makes its checks "not evaluated".
     time_budget_min: the whole study's time budget at this scale (minutes), which the report
         holds the sum of the measured stages against; None: no budget.
+    seeds: eval -> the evals of the same run's other training seeds (``runs.<run>.seeds``), on
+        the same episodes: the report shows the spread over seeds beside the eval's intervals.
     """
 
     out: str = "results"
@@ -76,8 +78,15 @@ class ReportConfig:
     data_size: dict[str, str] = field(default_factory=dict)
     roles: dict[str, str] = field(default_factory=lambda: dict(DEFAULT_ROLES))
     time_budget_min: float | None = None
+    seeds: dict[str, list[str]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        seeds = {}
+        for ev, others in dict(self.seeds or {}).items():
+            if isinstance(others, str) or not isinstance(others, Sequence) or not others:
+                raise ValueError(f"report.seeds.{ev} must list the evals of the other seeds, got {others!r}")
+            seeds[str(ev)] = [str(o) for o in others]
+        self.seeds = seeds
         if self.time_budget_min is not None and (isinstance(self.time_budget_min, bool)
                                                  or not isinstance(self.time_budget_min, (int, float))
                                                  or self.time_budget_min <= 0):
@@ -92,7 +101,7 @@ class ReportConfig:
         self.ablations = abl
         for name in SWEEPS:
             sweep = {str(k): str(v) for k, v in dict(getattr(self, name) or {}).items()}
-            bad = [k for k in sweep if not _is_number(k)]
+            bad = [k for k in sweep if not _is_number(k) and not (name == "training_time" and k == FINAL)]
             if bad:
                 raise ValueError(f"report.{name} maps numbers to evals; {bad} are not numbers")
             setattr(self, name, sweep)
@@ -162,14 +171,26 @@ def _rate_cells(table: pd.DataFrame) -> list[str]:
             if r.n else NOT_EVALUATED for r in table.itertuples()]
 
 
-def _main_grid(main: pd.DataFrame, cfg: ReportConfig) -> pd.DataFrame:
+def _main_grid(main: pd.DataFrame, cfg: ReportConfig, seeds: pd.DataFrame | None = None) -> pd.DataFrame:
+    """The main comparison by level; where a method has several training seeds, their spread
+    stands beside the interval (``study.seed_table``)."""
     recs = []
     for ev, label in cfg.main.items():
         rec = {"method": label, "eval": ev}
         for lv in ("L1", "L2", "L3", "L4"):
             rec[lv] = fmt(rate_of(main, eval=ev, level=lv))
+            spread = _spread(seeds, ev, lv)
+            if spread:
+                rec[lv] += f"; seeds {spread}"
         recs.append(rec)
     return pd.DataFrame(recs)
+
+
+def _spread(seeds: pd.DataFrame | None, ev: str, level: str) -> str:
+    if seeds is None or seeds.empty:
+        return ""
+    sub = seeds[(seeds["eval"] == ev) & (seeds["level"] == level)]
+    return str(sub["spread"].iloc[0]) if len(sub) else ""
 
 
 def _universal_md(table: pd.DataFrame) -> pd.DataFrame:
@@ -279,7 +300,7 @@ def render_report(tables: Mapping[str, pd.DataFrame], verdicts: Sequence[Verdict
           "### Power of every comparison", "",
           ("Where a verdict is inconclusive, a detectable difference larger than the paper's effect means the "
            "episodes are too few to tell, not that there is no effect."), "", _md(power_table(verdicts)),
-          "### Main comparison by level", "", _md(_main_grid(tables["main_by_level"], cfg)),
+          "### Main comparison by level", "", _md(_main_grid(tables["main_by_level"], cfg, tables.get("seeds"))),
           "### Universal policy per task (the paper's table of the universal policy's results per task)", "",
           ("Our task names are matched to the paper's by their position in the activity; a task shared by two "
            "activities is evaluated once, so it has one number in both."), "",

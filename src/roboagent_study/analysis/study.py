@@ -461,15 +461,49 @@ def universal_per_task(rows: pd.DataFrame, cfg: ReportConfig, paper_table: Mappi
     return pd.DataFrame(recs)
 
 
-def sweep_table(rows: pd.DataFrame, cfg: ReportConfig, name: str, level: str = "L1") -> pd.DataFrame:
-    """Success at ``level`` against a swept value (``SWEEPS``: training time, data size)."""
+#: The training-time sweep's key for a run's final weights: their minutes are the run's measured wall time.
+FINAL = "final"
+
+
+def _sweep_value(rows: pd.DataFrame, ev: str, key: str, training: pd.DataFrame | None) -> float:
+    if key != FINAL:
+        return float(key)
+    runs = set(rows.loc[rows["eval"] == ev, "run"]) if len(rows) else set()
+    t = training[training["run"].isin(runs)] if training is not None and len(training) else pd.DataFrame()
+    return float(t["wall_s"].iloc[0]) / 60 if len(t) == 1 else float("nan")
+
+
+def sweep_table(rows: pd.DataFrame, cfg: ReportConfig, name: str, level: str = "L1",
+                training: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Success at ``level`` against a swept value (``SWEEPS``: training time, data size). The
+    training-time key ``final`` takes the run's measured minutes from ``training`` (NaN if absent)."""
     cols = ["sweep", "value", "eval", "level", "tasks", *RATE_COLUMNS]
     sweep = getattr(cfg, name)
-    parts = [level_rates(rows, [ev], [level]).assign(sweep=SWEEPS[name], value=float(v)) for v, ev in sweep.items()]
+    parts = [level_rates(rows, [ev], [level]).assign(sweep=SWEEPS[name], value=_sweep_value(rows, ev, v, training))
+             for v, ev in sweep.items()]
     parts = [p for p in parts if len(p)]
     if not parts:
         return _empty(cols)
     return pd.concat(parts, ignore_index=True)[cols].sort_values("value", kind="stable").reset_index(drop=True)
+
+
+def seed_table(rows: pd.DataFrame, cfg: ReportConfig) -> pd.DataFrame:
+    """Per eval with other training seeds (``cfg.seeds``) and level: every seed's success rate on
+    the same episodes, and their spread (``stats.seed_spread``)."""
+    from .stats import seed_spread
+
+    cols = ["eval", "level", "seeds", "rates", "spread"]
+    recs = []
+    for ev, others in getattr(cfg, "seeds", {}).items():
+        t = level_rates(rows, [ev, *others], LEVELS)
+        for level in LEVELS:
+            sub = t[t["level"] == level]
+            if len(sub) < 2:
+                continue
+            rates = [float(r) for r in sub["success_rate"]]
+            recs.append({"eval": ev, "level": level, "seeds": len(sub),
+                         "rates": " / ".join(f"{100 * r:.0f}%" for r in rates), "spread": seed_spread(rates)})
+    return pd.DataFrame(recs, columns=cols)
 
 
 def whole_activities(rows: pd.DataFrame) -> pd.DataFrame:
@@ -531,8 +565,10 @@ def _present_order(values: pd.Series, order: Sequence[str]) -> list[str]:
     return [v for v in order if v in have] + sorted(str(v) for v in have - set(order))
 
 
-def study_tables(rows: pd.DataFrame, cfg: ReportConfig, paper: Mapping[str, Any]) -> dict[str, pd.DataFrame]:
-    """Every table of the study computed from the episode rows, by name (the CSV file name)."""
+def study_tables(rows: pd.DataFrame, cfg: ReportConfig, paper: Mapping[str, Any],
+                 training: pd.DataFrame | None = None) -> dict[str, pd.DataFrame]:
+    """Every table of the study computed from the episode rows, by name (the CSV file name);
+    ``training``: ``training_times`` (the final weights' minutes of the training-time sweep)."""
     main = main_by_level(rows, cfg)
     return {
         "evaluations": evaluation_inventory(rows, cfg),
@@ -546,7 +582,8 @@ def study_tables(rows: pd.DataFrame, cfg: ReportConfig, paper: Mapping[str, Any]
         "plasticity_activities": plasticity_activities(rows, cfg),
         "heat_soup": heat_soup_table(rows, cfg),
         "universal_per_task": universal_per_task(rows, cfg, paper.get("universal_per_task") or {}),
-        "training_time": sweep_table(rows, cfg, "training_time"),
+        "training_time": sweep_table(rows, cfg, "training_time", training=training),
+        "seeds": seed_table(rows, cfg),
         "data_size": sweep_table(rows, cfg, "data_size"),
         "whole_activities": whole_activities(rows),
         "activity_progress": activity_progress(rows),

@@ -194,11 +194,13 @@ def seed_run_dir(run_dir: str | os.PathLike, seeds: Sequence[int], seed: int) ->
 
 
 def budget_of(name: str, budgets: Mapping[str, Any] | None) -> tuple[str, float]:
-    """``(measure, value)`` of budget ``name`` of params.yaml's ``budgets`` (one measure each)."""
+    """``(measure, value)`` of budget ``name`` of params.yaml's ``budgets`` (one measure each;
+    a measure set to null does not count)."""
     budgets = dict(budgets or {})
     if name not in budgets:
         raise ValueError(f"budget {name!r} is not in params.yaml's budgets {sorted(budgets)}")
-    spec = dict(budgets[name] or {})
+    # a profile switches the measure by setting the other one to null (profiles merge key by key)
+    spec = {k: v for k, v in dict(budgets[name] or {}).items() if v is not None}
     if len(spec) != 1 or next(iter(spec)) not in BUDGET_MEASURES:
         raise ValueError(f"budgets.{name} must hold exactly one of {list(BUDGET_MEASURES)}, got {spec!r}")
     measure, value = next(iter(spec.items()))

@@ -1,0 +1,65 @@
+"""The study's params.yaml sets its comparisons up fairly: one training budget per comparison
+group, the same episodes for the methods compared, L2 wide enough to speak for the tasks."""
+
+from pathlib import Path
+
+import pytest
+
+from roboagent_study.params import expand_task_sets, load_params
+from roboagent_study.sim.tasks import TASKS
+from roboagent_study.training.train import config_from_params
+
+PARAMS_FILE = Path(__file__).resolve().parents[2] / "params.yaml"
+
+
+@pytest.fixture(scope="module", params=["default", "smoke", "paper"])
+def params(request):
+    return load_params(PARAMS_FILE, request.param)
+
+
+def _run(params, ev):
+    return params["evals"][ev]["run"]
+
+
+def _groups(params):
+    rep = params["report"]
+    groups = {"main": list(rep["main"])}
+    groups.update({f"ablation {k}": list(v.values()) for k, v in rep["ablations"].items()})
+    groups["heat soup"] = [*rep["heat_soup"]["single_task"], rep["heat_soup"]["single_activity"]]
+    groups["plasticity"] = [rep["plasticity"]["finetuned"], rep["plasticity"]["single_task"]]
+    return groups
+
+
+def test_every_comparison_group_trains_under_one_budget(params):
+    runs = {**params["runs"], **params["plasticity_runs"], **params["finetune_runs"]}
+    for group, evals in _groups(params).items():
+        names = {_run(params, ev) for ev in evals}
+        budgets = {runs[r].get("budget") for r in names}
+        assert len(budgets) == 1 and None not in budgets, (group, {r: runs[r].get("budget") for r in names})
+        # and what the trainer gets agrees: the same stopping rule for every run of the group
+        stops = {(t["max_steps"] and t["max_steps"] * t["batch_size"], t["time_budget_min"],
+                  t["epochs"] if t["max_steps"] is None and t["time_budget_min"] is None else None)
+                 for t in (config_from_params(params, r)["trainer"] for r in names)}
+        assert len(stops) == 1, (group, stops)
+
+
+def test_the_main_methods_are_evaluated_on_the_same_tasks(params):
+    specs = [params["evals"][ev] for ev in params["report"]["main"]]
+    keys = {repr({k: v for k, v in s.items() if k != "run"}) for s in specs}
+    assert len(keys) == 1, keys
+
+
+def test_main_l2_covers_half_the_training_tasks_and_every_skill():
+    params = load_params(PARAMS_FILE, "default")
+    l2 = expand_task_sets(params["evals"]["mt_act"]["tasks_by_level"]["L2"], params["task_sets"])
+    train = [t for t, spec in TASKS.items() if spec.split == "train"]
+    assert set(l2) <= set(train) and len(set(l2)) >= len(train) / 2
+    assert {TASKS[t].skill for t in l2} == {TASKS[t].skill for t in train}
+
+
+def test_plasticity_reads_the_original_tasks_before_and_after_on_the_same_episodes():
+    params = load_params(PARAMS_FILE, "default")
+    p = params["report"]["plasticity"]
+    before, after = params["evals"][p["original_before"]], params["evals"][p["original_after"]]
+    assert after["run"] == params["evals"][p["finetuned"]]["run"] and before["run"] == "mt_act"
+    assert "L1" in after["levels"] and after.get("tasks") is None and after.get("episodes") is None
