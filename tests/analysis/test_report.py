@@ -2,6 +2,7 @@
 
 import dataclasses
 import math
+import re
 
 import pandas as pd
 import pytest
@@ -349,3 +350,30 @@ def test_report_holds_the_stage_times_against_the_budget(paper_like):
     assert "budget of" not in report.render_report(tables, list(verdicts.values()), CONFIG, "default")
     with pytest.raises(ValueError, match="time_budget_min must be a positive number of minutes or null, got -1"):
         report.ReportConfig(time_budget_min=-1)
+
+
+def test_report_tables_the_budgets_and_flags_an_unequal_one(paper_like):
+    tables, verdicts = paper_like
+    params = {"budgets": {"main": {"samples": 800}},
+              "runs": {"mt_act": {"policy": "mt_act", "budget": "main"}, "vil": {"policy": "vil", "budget": "main"}}}
+    training = pd.DataFrame([{"run": r, "steps": s // 8, "epochs": 1, "samples": s, "epochs_seen": s / 1000,
+                              "wall_s": 60.0, "best_val_loss": 0.1} for r, s in (("mt_act", 800), ("vil", 400))])
+    text = report.render_report({**tables, "budgets": study.budget_table(params, training)},
+                                list(verdicts.values()), CONFIG, "default")
+    assert "## Training budgets" in text and "- `main`: samples held equal; **unequal**" in text
+    assert re.search(r"\| main +\| vil +\| samples +\| 800 +\| 400 +\| 0.40 +\| 50 +\| 1.0 +\| \*\*unequal\*\* +\|", text)
+    equal = study.budget_table(params, training.assign(samples=800))
+    assert "- `main`: samples held equal; equal" in report.render_report(
+        {**tables, "budgets": equal}, list(verdicts.values()), CONFIG, "default")
+
+
+def test_report_prints_the_power_of_every_comparison_and_the_verdicts_rule(paper_like):
+    tables, verdicts = paper_like
+    text = report.render_report(tables, list(verdicts.values()), CONFIG, "default")
+    assert "### Power of every comparison" in text
+    assert re.search(r"\| film +\| FiLM - concatenation +\| 200 vs 200 paired +\| \+7.5 points +\| [0-9.]+ points +"
+                     r"\| 5-10 points +\|", text)
+    assert text.count("**Power** (the smallest difference") == sum(bool(v.power) for v in verdicts.values())
+    assert "**Verdict: holds.** _Rule: drop = success with FiLM minus success with concatenation" in text
+    for v in claims.VERDICTS:                                     # the summary counts every kind of verdict
+        assert f" {v}" in text.split("## How claims are judged")[0]

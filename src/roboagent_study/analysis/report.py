@@ -260,8 +260,13 @@ def _budget_section(table: pd.DataFrame | None) -> list[str]:
     for group, sub in table.groupby("group", sort=False):
         flag = "**unequal**" if bool(sub["unequal"].iloc[0]) else "equal"
         L += [f"- `{group}`: {sub['measure'].iloc[0]} held equal; {flag}"]
+    def count(x):
+        return f"{x:,.0f}" if pd.notna(x) else "-"
+
     shown = table.assign(epochs=table["epochs"].map(lambda x: f"{x:.2f}" if pd.notna(x) else "-"),
-                         minutes=table["wall_s"].map(lambda x: f"{x / 60:.1f}" if pd.notna(x) else "-"))
+                         minutes=table["wall_s"].map(lambda x: f"{x / 60:.1f}" if pd.notna(x) else "-"),
+                         samples=table["samples"].map(count), steps=table["steps"].map(count),
+                         unequal=table["unequal"].map({True: "**unequal**", False: ""}))
     cols = ["group", "run", "measure", "budget", "samples", "epochs", "steps", "minutes", "unequal"]
     return [*L, "", _md(shown[cols].astype(str)), ""]
 
