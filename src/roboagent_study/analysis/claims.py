@@ -43,7 +43,8 @@ GENERAL_RULES = (
     ("*a stated effect* (e.g. a drop of 5-10 points): the paper's range widened by a factor 2 ([low/2, 2 x high]). "
      "**holds** if our interval meets that range and excludes 0; **inconclusive** if it covers both 0 and the "
      "range; **partly** if it misses the range but excludes 0 on the paper's side (the sign only); **does not "
-     "hold** otherwise (it excludes the paper's effect and shows none in its direction). An effect stated from 0 (\"0-5 points worse\") **holds** if our interval lies within "
+     "hold** otherwise (it excludes the paper's effect and shows none in its direction). An effect stated from 0 "
+     "(\"0-5 points worse\") **holds** if our interval lies within "
      "[-2 x high, 2 x high], **does not hold** if it lies below 0, **partly** above 2 x high, else inconclusive."),
     ("*better or worse*, no size stated (\"outperforms\", \"is weaker\"): **holds** if the interval of the "
      "difference excludes 0 in the paper's direction, **does not hold** if it lies at or on the other side of 0, "

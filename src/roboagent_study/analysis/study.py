@@ -538,8 +538,12 @@ def evaluation_inventory(rows: pd.DataFrame, cfg: ReportConfig) -> pd.DataFrame:
             use(ev, f"ablation {name}={variant}")
     use(cfg.robustness, "robustness")
     use(cfg.activities, "whole activities")
-    for key in ("finetuned", "single_task", "activities_before", "activities_after"):
+    for key in ("finetuned", "single_task", "activities_before", "activities_after", "original_before",
+                "original_after"):
         use(cfg.plasticity.get(key), f"plasticity {key}")
+    for ev, others in getattr(cfg, "seeds", {}).items():
+        for other in others:
+            use(other, f"another training seed of {ev}")
     for name in SWEEPS:
         for value, ev in getattr(cfg, name).items():
             use(ev, f"{name} {value}")
