@@ -370,3 +370,13 @@ def test_the_final_weights_of_the_training_time_sweep_take_the_measured_minutes(
     assert list(zip(t["value"], t["eval"])) == [(4.0, "mt_act_4min"), (14.5, "mt_act")]
     with pytest.raises(ValueError, match=r"report.data_size maps numbers to evals; \['final'\] are not numbers"):
         report.ReportConfig.from_dict({**REPORT, "data_size": {"final": "abl_aug0"}})
+
+
+def test_a_comparison_of_runs_with_different_budgets_is_flagged():
+    params = {**BUDGET_PARAMS, "evals": {"ea": {"run": "a"}, "ee": {"run": "e"}, "ec": {"run": "c"}},
+              "report": {"main": {"ea": "A", "ee": "E"}, "ablations": {"x": {"1": "ea", "2": "ec"}}}}
+    t = study.budget_table(params, _training(a=(800, 60.0), b=(800, 20.0), c=(400, 120.0), e=(9000, 60.0)))
+    rows = t.set_index("run")
+    assert rows.loc["e", "group"] == "(none)" and rows.loc["e", "compared_in"] == "main"   # listed although budgetless
+    assert rows.loc[["a", "c", "e"], "unequal"].all()             # main: a budget vs none; ablation x: main vs abl
+    assert not rows.loc["b", "unequal"] and rows.loc["a", "compared_in"] == "main; ablation x"

@@ -63,3 +63,13 @@ def test_plasticity_reads_the_original_tasks_before_and_after_on_the_same_episod
     before, after = params["evals"][p["original_before"]], params["evals"][p["original_after"]]
     assert after["run"] == params["evals"][p["finetuned"]]["run"] and before["run"] == "mt_act"
     assert "L1" in after["levels"] and after.get("tasks") is None and after.get("episodes") is None
+
+
+def test_the_report_flags_no_comparison_of_the_study_as_unequal_by_design(params):
+    import pandas as pd
+
+    from roboagent_study.analysis import study
+
+    t = study.budget_table(params, pd.DataFrame(columns=["run"]))
+    assert not t["unequal"].any() and "(none)" not in set(t["group"])
+    assert set(study.compared_runs(params)["main"]) == {"mt_act", "mt_act_noaug", "vil", "cacti", "rt1", "bet"}

@@ -258,7 +258,11 @@ def _budget_section(table: pd.DataFrame | None) -> list[str]:
           "differ by more than 2% in the measure held equal is flagged **unequal**: its comparisons then measure "
           "compute as well as the methods."), ""]
     for group, sub in table.groupby("group", sort=False):
-        flag = "**unequal**" if bool(sub["unequal"].iloc[0]) else "equal"
+        if group == "(none)":
+            L += [f"- no budget: {', '.join(sub['run'])}, compared in {', '.join(sorted(set(sub['compared_in'])))}: "
+                  "**unequal**"]
+            continue
+        flag = "**unequal**" if bool(sub["unequal"].any()) else "equal"
         L += [f"- `{group}`: {sub['measure'].iloc[0]} held equal; {flag}"]
     def count(x):
         return f"{x:,.0f}" if pd.notna(x) else "-"
@@ -267,7 +271,7 @@ def _budget_section(table: pd.DataFrame | None) -> list[str]:
                          minutes=table["wall_s"].map(lambda x: f"{x / 60:.1f}" if pd.notna(x) else "-"),
                          samples=table["samples"].map(count), steps=table["steps"].map(count),
                          unequal=table["unequal"].map({True: "**unequal**", False: ""}))
-    cols = ["group", "run", "measure", "budget", "samples", "epochs", "steps", "minutes", "unequal"]
+    cols = ["group", "run", "compared_in", "measure", "budget", "samples", "epochs", "steps", "minutes", "unequal"]
     return [*L, "", _md(shown[cols].astype(str)), ""]
 
 

@@ -118,39 +118,64 @@ def training_times(training_dir: str | os.PathLike) -> pd.DataFrame:
     return pd.DataFrame(recs, columns=cols)
 
 
-BUDGET_COLUMNS = ["group", "run", "measure", "budget", "samples", "epochs", "steps", "wall_s", "unequal"]
+BUDGET_COLUMNS = ["group", "run", "compared_in", "measure", "budget", "samples", "epochs", "steps", "wall_s",
+                  "unequal"]
 #: Relative spread of the measure held equal above which a group's budget is flagged unequal.
 BUDGET_TOLERANCE = 0.02
 #: The measured column of each budget measure (``training.train.BUDGET_MEASURES``).
 _MEASURED = {"samples": "samples", "epochs": "epochs", "minutes": "wall_s"}
 
 
+def compared_runs(params: Mapping[str, Any]) -> dict[str, list[str]]:
+    """The report's comparison groups (params.yaml ``report``: the main comparison, each
+    ablation, Heat Soup, plasticity) -> the training runs they compare (``evals.<eval>.run``)."""
+    rep, evals = dict(params.get("report") or {}), dict(params.get("evals") or {})
+
+    def runs(names) -> list[str]:
+        return sorted({r for e in names if e and (r := (evals.get(e) or {}).get("run"))})
+
+    hs, pl = dict(rep.get("heat_soup") or {}), dict(rep.get("plasticity") or {})
+    groups = {"main": runs(rep.get("main") or {})}
+    groups.update({f"ablation {k}": runs(dict(v).values()) for k, v in dict(rep.get("ablations") or {}).items()})
+    groups["heat soup"] = runs([*(hs.get("single_task") or []), hs.get("single_activity")])
+    groups["plasticity"] = runs([pl.get("finetuned"), pl.get("single_task")])
+    return {g: r for g, r in groups.items() if r}
+
+
 def budget_table(params: Mapping[str, Any], training: pd.DataFrame) -> pd.DataFrame:
     """One row per training run that names a ``budget`` (params.yaml ``runs`` / ``plasticity_runs``
-    / ``finetune_runs``), grouped by it: the budget and what the run measured (samples seen,
+    / ``finetune_runs``) or that a comparison of the report compares (``compared_runs``), grouped
+    by its budget (``(none)`` without one): the budget and what the run measured (samples seen,
     epochs seen, optimizer steps, wall seconds). ``unequal`` flags a group whose runs differ by
-    more than ``BUDGET_TOLERANCE`` in the measure held equal, or whose runs name no budget."""
+    more than ``BUDGET_TOLERANCE`` in the measure held equal, and every run of a comparison whose
+    runs do not all name the same budget."""
     from ..training.train import RUN_SECTIONS, budget_of
 
+    specs = {run: dict(spec or {}) for section in RUN_SECTIONS for run, spec in dict(params.get(section) or {}).items()}
+    compared = compared_runs(params)
+    where = {r: [g for g, rs in compared.items() if r in rs] for r in specs}
     recs = []
     measured = training.set_index("run") if len(training) else pd.DataFrame()
-    for section in RUN_SECTIONS:
-        for run, spec in dict(params.get(section) or {}).items():
-            spec = dict(spec or {})
-            if spec.get("budget") is None:
-                continue
-            measure, value = budget_of(str(spec["budget"]), params.get("budgets"))
-            m = measured.loc[run] if run in measured.index else None
-            get = (lambda c, m=m: float(m[c]) if m is not None and pd.notna(m[c]) else float("nan"))
-            recs.append({"group": str(spec["budget"]), "run": run, "measure": measure, "budget": f"{value:g}",
-                         "samples": get("samples"), "epochs": get("epochs_seen"), "steps": get("steps"),
-                         "wall_s": get("wall_s"), "unequal": False})
+    for run, spec in specs.items():
+        if spec.get("budget") is None and not where[run]:
+            continue
+        measure, value = budget_of(str(spec["budget"]), params.get("budgets")) if spec.get("budget") else ("-", None)
+        m = measured.loc[run] if run in measured.index else None
+        get = (lambda c, m=m: float(m[c]) if m is not None and pd.notna(m[c]) else float("nan"))
+        recs.append({"group": str(spec.get("budget") or "(none)"), "run": run, "compared_in": "; ".join(where[run]),
+                     "measure": measure, "budget": "-" if value is None else f"{value:g}", "samples": get("samples"),
+                     "epochs": get("epochs_seen"), "steps": get("steps"), "wall_s": get("wall_s"), "unequal": False})
     out = pd.DataFrame(recs, columns=BUDGET_COLUMNS)
     for group, idx in out.groupby("group").groups.items():
         sub = out.loc[idx]
-        col = _MEASURED[sub["measure"].iloc[0]]
-        x = sub[col].dropna()
+        if group == "(none)":
+            continue
+        x = sub[_MEASURED[sub["measure"].iloc[0]]].dropna()
         out.loc[idx, "unequal"] = bool(len(x) > 1 and (x.max() - x.min()) > BUDGET_TOLERANCE * x.max())
+    for runs in compared.values():
+        if len({specs.get(r, {}).get("budget") for r in runs} | ({None} if set(runs) - set(specs) else set())) > 1 \
+                or any(specs.get(r, {}).get("budget") is None for r in runs):
+            out.loc[out["run"].isin(runs), "unequal"] = True
     return out
 
 
