@@ -227,8 +227,8 @@ class _Result:
         self.beside.append({"quantity": quantity, "paper": paper, "ours": ours})
 
     def compare(self, what: str, d: Difference | None, paper: str) -> None:
-        """A comparison's power beside the paper's effect."""
-        if d is None:
+        """A comparison's power beside the paper's effect (once per comparison, if parts share one)."""
+        if d is None or any(p["comparison"] == what for p in self.power):
             return
         self.measured.append(f"{what}: {d}")
         self.power.append({"comparison": what, "episodes": f"{d.a.n} vs {d.b.n}" + (" paired" if d.paired else ""),
@@ -479,12 +479,13 @@ def _l4(e, cfg, values):
         res.rate_power("MT-ACT at L4", mt, value)
         res.side("MT-ACT, L4 (3 tasks)", f"{100 * value:.0f}%", fmt(mt))
     verdicts = []
+    others_paper = f"{100 * float(values['others']):.0f}%" if values.get("others") is not None else "-"
     for x in others:
         d = _diff(e, mt_ev, x, ["L4"])
         if d is not None:
             verdicts.append(rule_above(d))
-            res.compare(f"L4 MT-ACT - {cfg.label(x)}", d, "> 0 (others at 0%)")
-        res.side(f"{cfg.label(x)}, L4", "0%", fmt(_main(e, x, "L4")))
+            res.compare(f"L4 MT-ACT - {cfg.label(x)}", d, f"> 0 (others at {others_paper})")
+        res.side(f"{cfg.label(x)}, L4", others_paper, fmt(_main(e, x, "L4")))
     v = combine(verdicts) if verdicts else NOT_EVALUATED
     if v == HOLDS and len(verdicts) < len(others):
         v = PARTLY
