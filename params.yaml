@@ -175,7 +175,8 @@ budgets:
 # trains one run per seed (the first in runs/<run>, the others in runs/<run>/seed<k>; evaluate
 # them with an eval of `checkpoint: seed<k>/best.pt` and list them in `report.seeds`).
 runs:
-  mt_act: {policy: mt_act, budget: main, trainer: {snapshot_minutes: [4, 10]}}   # the universal policy
+  # the universal policy; its snapshots (the training-time sweep) must fall inside its ~15 min run
+  mt_act: {policy: mt_act, budget: main, trainer: {snapshot_minutes: [4, 10]}}
   mt_act_noaug: {policy: mt_act, budget: main, data: {augmented_copies: 0}}
   # baselines (paper: VIL and RT-1 without augmentation, CACTI with its scene augmentations)
   vil: {policy: vil, budget: main, data: {augmented_copies: 0}, trainer: {lr: 3.0e-4}}

@@ -55,7 +55,8 @@ class ReportConfig:
         ``single_activity`` and ``universal`` (evals).
     hyperparameter_runs: training runs whose configuration is tabulated beside the paper's.
     training_time: minutes of training -> eval at L1 (snapshots of one run): success against
-        training time (beyond the paper).
+        training time (beyond the paper); the key ``final`` stands for the run's last weights, at
+        the run's measured minutes.
     data_size: fraction of the training trajectories -> eval at L1: success against data size
         (beyond the paper).
     roles: role -> eval for the claims' named methods (default ``DEFAULT_ROLES``: each role is
