@@ -380,3 +380,10 @@ def test_a_comparison_of_runs_with_different_budgets_is_flagged():
     assert rows.loc["e", "group"] == "(none)" and rows.loc["e", "compared_in"] == "main"   # listed although budgetless
     assert rows.loc[["a", "c", "e"], "unequal"].all()             # main: a budget vs none; ablation x: main vs abl
     assert not rows.loc["b", "unequal"] and rows.loc["a", "compared_in"] == "main; ablation x"
+
+
+def test_budget_samples_of_old_metrics_come_from_the_steps():
+    params = {**BUDGET_PARAMS, "policies": {"mt_act": {}, "vil": {}}, "trainer": {"batch_size": 8}}
+    old = _training(a=(800, 60.0), b=(400, 20.0)).assign(samples=float("nan"), epochs_seen=float("nan"))
+    t = study.budget_table(params, old).set_index("run")
+    assert t.loc["a", "samples"] == 800 and t.loc["b", "samples"] == 400 and t.loc["a", "unequal"]

@@ -146,7 +146,8 @@ def budget_table(params: Mapping[str, Any], training: pd.DataFrame) -> pd.DataFr
     """One row per training run that names a ``budget`` (params.yaml ``runs`` / ``plasticity_runs``
     / ``finetune_runs``) or that a comparison of the report compares (``compared_runs``), grouped
     by its budget (``(none)`` without one): the budget and what the run measured (samples seen,
-    epochs seen, optimizer steps, wall seconds). ``unequal`` flags a group whose runs differ by
+    epochs seen, optimizer steps, wall seconds; for metrics that predate the samples column,
+    samples = steps x the run's batch size). ``unequal`` flags a group whose runs differ by
     more than ``BUDGET_TOLERANCE`` in the measure held equal, and every run of a comparison whose
     runs do not all name the same budget."""
     from ..training.train import RUN_SECTIONS, budget_of
@@ -162,8 +163,13 @@ def budget_table(params: Mapping[str, Any], training: pd.DataFrame) -> pd.DataFr
         measure, value = budget_of(str(spec["budget"]), params.get("budgets")) if spec.get("budget") else ("-", None)
         m = measured.loc[run] if run in measured.index else None
         get = (lambda c, m=m: float(m[c]) if m is not None and pd.notna(m[c]) else float("nan"))
+        samples = get("samples")
+        if math.isnan(samples) and not math.isnan(get("steps")):  # metrics from before the trainer logged samples
+            from ..training.train import config_from_params
+
+            samples = get("steps") * int(config_from_params(params, run)["trainer"].get("batch_size", 1))
         recs.append({"group": str(spec.get("budget") or "(none)"), "run": run, "compared_in": "; ".join(where[run]),
-                     "measure": measure, "budget": "-" if value is None else f"{value:g}", "samples": get("samples"),
+                     "measure": measure, "budget": "-" if value is None else f"{value:g}", "samples": samples,
                      "epochs": get("epochs_seen"), "steps": get("steps"), "wall_s": get("wall_s"), "unequal": False})
     out = pd.DataFrame(recs, columns=BUDGET_COLUMNS)
     for group, idx in out.groupby("group").groups.items():
