@@ -122,11 +122,13 @@ policies:
 # One trainer for every policy (training/trainer.py: TrainerConfig documents each field).
 trainer:
   epochs: 1000
-  batch_size: 8               # paper table: 8
-  lr: 1.0e-4                  # paper: 1e-5 for 2000 epochs; a 40-minute CPU budget needs more
+  batch_size: 32              # paper table: 8, release: 64; 32 in bf16 is 2.3x the samples/s of 8 in fp32 here
+  lr: 2.0e-4                  # paper: 1e-5 for 2000 epochs; a CPU budget needs more (x2 = sqrt of the batch's x4)
   weight_decay: 1.0e-4
   lr_schedule: cosine
-  warmup_steps: 200
+  warmup_steps: 100
+  precision: auto             # bf16 autocast where the CPU has it natively (AVX-512 BF16 / AMX), else fp32
+  channels_last: true         # NHWC convolutions (oneDNN's fast layout)
   grad_clip_norm: 10.0
   time_budget_min: 16         # MT-ACT (and MT-ACT without augmentation) train 16 minutes each
   num_threads: 2              # both cores: 1.55x the samples/s of one thread (nothing else runs during training)

@@ -1,20 +1,32 @@
-"""Measure training throughput and act() latency of a policy config on this machine.
+"""Training throughput of MT-ACT on this machine: today's baseline against the default recipe.
 
-``python -m roboagent_study.training.benchmark --preset cpu --batch-size 8 --threads 2``
+``python -m roboagent_study.training.benchmark --json``
 
-Training throughput is forward + backward + AdamW step on random batches (samples/s, data
-loading excluded); act latency is one ``act()`` call on a single observation with temporal
-aggregation (one chunk prediction per call), median over the timed calls.
+Both are forward + backward + AdamW on random batches of the default (``params.yaml``) MT-ACT
+config, data loading excluded (``--loader`` also times the RoboSet loader alone):
+
+* baseline: fp32, batch 8, contiguous (NCHW) tensors: the trainer as it was;
+* recipe: ``params.yaml``'s trainer section (precision, channels_last, batch size).
+
+They are timed in alternating rounds in one process, so machine load hits both alike; the
+figures are the medians over the rounds. Also printed: the model's FLOPs per training sample
+(counted by ``torch.utils.flop_counter`` on one forward + backward) and the achieved share of
+the CPU's peak, where peak = cores x clock x FLOPs per cycle per core for the precision (fp32:
+two AVX-512 FMA units = 64; bf16: AVX512_BF16 ``vdpbf16ps`` at twice that = 128; AMX tiles are
+not counted, so with AMX the bf16 share is an upper bound). The clock is read from
+``/proc/cpuinfo`` (the base clock of the model name, else the current ``cpu MHz``).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import re
 import statistics
 import sys
 import time
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -24,9 +36,11 @@ from roboagent_study.constants import POLICY_CAMERA_ORDER, RGB_KEYS
 from roboagent_study.policies import make_policy
 from roboagent_study.policies.base import config_to_dict
 from roboagent_study.policies.mt_act import MTACTConfig
+from roboagent_study.policies.precision import autocast, resolve_precision
 
-PRESETS = {"cpu": MTACTConfig.cpu_scale, "paper": MTACTConfig.paper_scale}
 IDENTITY_STATS = {"action_mean": [0.0] * 8, "action_std": [1.0] * 8, "qpos_mean": [0.0] * 7, "qpos_std": [1.0] * 7}
+BASELINE = {"precision": "fp32", "channels_last": False, "batch_size": 8}
+FLOPS_PER_CYCLE = {"fp32": 64, "bf16": 128}  # per core: 2 AVX-512 FMA ports x 16 lanes x 2 (bf16: 2x)
 
 
 def _batch(cfg: MTACTConfig, batch_size: int, hw: tuple[int, int]) -> dict[str, torch.Tensor]:
@@ -41,66 +55,179 @@ def _batch(cfg: MTACTConfig, batch_size: int, hw: tuple[int, int]) -> dict[str, 
     }
 
 
-def benchmark(
-    params: Mapping[str, Any], batch_size: int = 8, train_iters: int = 10, act_iters: int = 20,
-    warmup: int = 2, device: str = "cpu",
-) -> dict[str, Any]:
-    torch.manual_seed(0)
-    policy = make_policy("mt_act", params, IDENTITY_STATS).to(device)
-    cfg = policy.config
-    hw = cfg.image_hw or (72, 128)
-    batch = {k: v.to(device) for k, v in _batch(cfg, batch_size, hw).items()}
-    opt = torch.optim.AdamW(policy.parameters(), lr=1e-5)
-    policy.train()
-    sync = torch.cuda.synchronize if device.startswith("cuda") else (lambda: None)
-    for i in range(warmup + train_iters):
-        if i == warmup:
-            sync()
-            t0 = time.perf_counter()
-        loss, _ = policy.loss(batch)
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        opt.step()
-    sync()
-    train_s = time.perf_counter() - t0
+class _Recipe:
+    """A policy, its optimizer and a batch, ready to take timed training steps."""
 
+    def __init__(self, params: Mapping[str, Any], precision: str, channels_last: bool, batch_size: int,
+                 compile: bool = False):
+        torch.manual_seed(0)
+        self.policy = make_policy("mt_act", params, IDENTITY_STATS)
+        if channels_last:
+            self.policy.to(memory_format=torch.channels_last)
+        self.precision = resolve_precision(precision, "cpu")
+        self.batch_size = batch_size
+        cfg = self.policy.config
+        self.batch = _batch(cfg, batch_size, cfg.image_hw or (72, 128))
+        self.opt = torch.optim.AdamW(self.policy.parameters(), lr=1e-5)
+        self.loss = torch.compile(self.policy.loss) if compile else self.policy.loss
+        self.policy.train()
+
+    def steps(self, n: int) -> float:
+        """Take ``n`` steps; returns samples per second."""
+        t0 = time.perf_counter()
+        for _ in range(n):
+            with autocast(self.precision, "cpu"):
+                loss, _ = self.loss(self.batch)
+            self.opt.zero_grad(set_to_none=True)
+            loss.backward()
+            self.opt.step()
+        return n * self.batch_size / (time.perf_counter() - t0)
+
+    def flops_per_sample(self) -> float:
+        from torch.utils.flop_counter import FlopCounterMode
+
+        counter = FlopCounterMode(display=False)
+        with counter, autocast(self.precision, "cpu"):
+            loss, _ = self.policy.loss(self.batch)
+            loss.backward()
+        self.opt.zero_grad(set_to_none=True)
+        return counter.get_total_flops() / self.batch_size
+
+
+def cpu_clock_ghz() -> float | None:
+    """The CPU's clock in GHz from /proc/cpuinfo: the model name's "@ x.xxGHz", else cpu MHz."""
+    try:
+        info = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return None
+    m = re.search(r"model name\s*:.*@\s*([\d.]+)\s*GHz", info)
+    if m:
+        return float(m.group(1))
+    m = re.search(r"cpu MHz\s*:\s*([\d.]+)", info)
+    return float(m.group(1)) / 1000 if m else None
+
+
+def peak_flops(precision: str, threads: int) -> float | None:
+    ghz = cpu_clock_ghz()
+    return None if ghz is None else threads * ghz * 1e9 * FLOPS_PER_CYCLE[precision]
+
+
+def loader_samples_per_s(data_dirs: Sequence[str], study: Mapping[str, Any], batch_size: int,
+                         batches: int = 30) -> float:
+    """Samples/s of the training data loader alone: the trainer's DataLoader (in-process, as
+    ``num_workers: 0`` runs it) over the ``training_data`` section on ``data_dirs``."""
+    from torch.utils.data import DataLoader
+
+    from roboagent_study.training.datasets import build_datasets
+
+    data = {k: v for k, v in (study.get("training_data") or {}).items() if k != "dirs"}
+    chunk = int(study["policies"]["mt_act"].get("chunk_size", 20))
+    bundle = build_datasets(data, list(data_dirs), chunk_size=chunk)
+    loader = iter(DataLoader(bundle.train, batch_size=batch_size, shuffle=True,
+                             generator=torch.Generator().manual_seed(0)))
+    next(loader)
+    t0 = time.perf_counter()
+    for _ in range(batches):
+        next(loader)
+    return batches * batch_size / (time.perf_counter() - t0)
+
+
+def benchmark(params: Mapping[str, Any], trainer: Mapping[str, Any], rounds: int = 5, steps: int = 4,
+              warmup: int = 2, compile: bool = False) -> dict[str, Any]:
+    """Baseline and recipe timed in ``rounds`` alternating rounds of ``steps`` steps each."""
+    recipe = {"precision": trainer.get("precision", "fp32"), "channels_last": bool(trainer.get("channels_last", False)),
+              "batch_size": int(trainer.get("batch_size", 8))}
+    runs = {"baseline": _Recipe(params, **BASELINE), "recipe": _Recipe(params, **recipe, compile=compile)}
+    for r in runs.values():
+        r.steps(warmup)
+    rates: dict[str, list[float]] = {k: [] for k in runs}
+    for _ in range(rounds):
+        for k, r in runs.items():
+            rates[k].append(r.steps(steps))
+    base, new = statistics.median(rates["baseline"]), statistics.median(rates["recipe"])
+    threads = torch.get_num_threads()
+    out: dict[str, Any] = {
+        "config": config_to_dict(runs["recipe"].policy.config),
+        "n_parameters": sum(p.numel() for p in runs["recipe"].policy.parameters()),
+        "threads": threads,
+        "baseline": BASELINE,
+        "recipe": {**recipe, "precision_resolved": runs["recipe"].precision, "compiled": compile},
+        "baseline_samples_per_s": base,
+        "samples_per_s": new,
+        "ratio": new / base,
+        "rounds": rates,
+    }
+    flops = runs["recipe"].flops_per_sample()
+    out["flops_per_sample"] = flops
+    for k, r in runs.items():
+        peak = peak_flops(r.precision, threads)
+        sps = base if k == "baseline" else new
+        out[f"{k}_peak_flops"] = peak
+        out[f"{k}_peak_fraction"] = None if peak is None else flops * sps / peak
+    out["peak_definition"] = ("threads x clock (GHz, /proc/cpuinfo) x FLOPs/cycle/core "
+                              f"{FLOPS_PER_CYCLE} (AVX-512 FMA; AMX not counted)")
+    out["clock_ghz"] = cpu_clock_ghz()
+    return out
+
+
+def act_latency_ms(params: Mapping[str, Any], precision: str = "fp32", channels_last: bool = False,
+                   iters: int = 20, warmup: int = 2) -> float:
+    """Median ms of one ``act()`` (one chunk prediction per call) under ``precision``."""
+    policy = make_policy("mt_act", params, IDENTITY_STATS).eval()
+    if channels_last:
+        policy.to(memory_format=torch.channels_last)
+    precision = resolve_precision(precision, "cpu")
+    hw = policy.config.image_hw or (72, 128)
     rng = np.random.default_rng(0)
     obs = {RGB_KEYS[c]: rng.integers(0, 256, (*hw, 3), dtype=np.uint8) for c in POLICY_CAMERA_ORDER}
     obs.update(qp_arm=rng.normal(size=7), qp_ee=np.ones(1), lang=rng.normal(size=384).astype(np.float32))
     policy.reset()
     times = []
-    for i in range(warmup + act_iters):
+    for i in range(warmup + iters):
         t = time.perf_counter()
-        policy.act(obs)
+        with autocast(precision, "cpu"):
+            policy.act(obs)
         if i >= warmup:
             times.append(time.perf_counter() - t)
-    return {
-        "config": config_to_dict(cfg),
-        "n_parameters": sum(p.numel() for p in policy.parameters()),
-        "image_hw": list(hw),
-        "batch_size": batch_size,
-        "threads": torch.get_num_threads(),
-        "device": device,
-        "train_samples_per_s": batch_size * train_iters / train_s,
-        "train_step_ms": 1000 * train_s / train_iters,
-        "act_ms_median": 1000 * statistics.median(times),
-    }
+    return 1000 * statistics.median(times)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m roboagent_study.training.benchmark", description=__doc__)
-    parser.add_argument("--preset", choices=sorted(PRESETS), default="cpu")
-    parser.add_argument("--params", default="{}", help="JSON overrides of the preset's MT-ACT options")
-    parser.add_argument("--batch-size", type=int, default=8)
-    parser.add_argument("--train-iters", type=int, default=10)
-    parser.add_argument("--act-iters", type=int, default=20)
-    parser.add_argument("--threads", type=int, default=None)
-    parser.add_argument("--device", default="cpu")
+    parser = argparse.ArgumentParser(prog="python -m roboagent_study.training.benchmark", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--params", default=None, help="params.yaml (default: the one above the working folder)")
+    parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--steps", type=int, default=4, help="steps per round and recipe")
+    parser.add_argument("--threads", type=int, default=None, help="torch threads (default: the trainer's num_threads)")
+    parser.add_argument("--compile", action="store_true", help="also torch.compile the recipe's loss")
+    parser.add_argument("--loader", nargs="*", default=None, metavar="DIR",
+                        help="also time the data loader alone on these RoboSet folders")
+    parser.add_argument("--act", action="store_true", help="also time act() in fp32 and in the recipe's precision")
+    parser.add_argument("--json", action="store_true", help="print JSON only")
     args = parser.parse_args(argv)
-    if args.threads:
-        torch.set_num_threads(args.threads)
-    params = config_to_dict(PRESETS[args.preset](**json.loads(args.params)))
-    print(json.dumps(benchmark(params, args.batch_size, args.train_iters, args.act_iters, device=args.device), indent=2))
+
+    from roboagent_study.params import load_params
+
+    study = load_params(args.params)
+    trainer = study["trainer"]
+    threads = args.threads or trainer.get("num_threads")
+    if threads:
+        torch.set_num_threads(int(threads))
+    params = dict(study["policies"]["mt_act"])
+    out = benchmark(params, trainer, args.rounds, args.steps, compile=args.compile)
+    if args.loader is not None:
+        out["loader_samples_per_s"] = loader_samples_per_s(args.loader, study, int(trainer["batch_size"]))
+    if args.act:
+        out["act_ms_fp32"] = act_latency_ms(params)
+        out["act_ms_recipe"] = act_latency_ms(params, trainer.get("precision", "fp32"),
+                                              bool(trainer.get("channels_last", False)))
+    if args.json:
+        print(json.dumps(out, indent=2))
+    else:
+        print(f"baseline (fp32, batch 8): {out['baseline_samples_per_s']:.1f} samples/s")
+        print(f"recipe {out['recipe']}: {out['samples_per_s']:.1f} samples/s  (x{out['ratio']:.2f})")
+        print(f"{out['flops_per_sample'] / 1e9:.2f} GFLOP per sample; peak share "
+              f"{out['baseline_peak_fraction']} / {out['recipe_peak_fraction']}")
     return 0
 
 

@@ -34,6 +34,7 @@ from torch.utils.data import DataLoader, Dataset, DistributedSampler, Sampler, S
 from tqdm.auto import tqdm
 
 from roboagent_study.policies.base import QPOS, Policy, config_from_dict, config_to_dict
+from roboagent_study.policies.precision import PRECISIONS, autocast, resolve_precision
 from roboagent_study.training.checkpoint import (
     capture_rng_state,
     load_checkpoint,
@@ -94,6 +95,13 @@ class TrainerConfig:
     num_threads: torch intra-op threads (None: leave torch's choice).
     deterministic: ``torch.use_deterministic_algorithms(True, warn_only=True)`` during fit.
     progress: show the tqdm bar (rank 0 only).
+    precision: "fp32", "bf16" (autocast of the forward pass; weights, gradients and AdamW stay
+        fp32) or "auto" (bf16 where the device has it natively, else fp32;
+        ``policies.precision``). The run records what it used: ``precision`` in every
+        checkpoint's trainer state and in the ``TrainResult``. A run resumes in the precision it
+        started in (bf16 resumes exactly, as fp32 does).
+    channels_last: keep the policy's 4-D weights (convolutions) channels-last (NHWC), the
+        layout oneDNN's CPU convolutions run fastest in.
     """
 
     epochs: int = 2000
@@ -119,6 +127,8 @@ class TrainerConfig:
     num_threads: int | None = None
     deterministic: bool = True
     progress: bool = True
+    precision: str = "fp32"
+    channels_last: bool = False
 
     def __post_init__(self) -> None:
         def need(cond: bool, msg: str) -> None:
@@ -152,6 +162,7 @@ class TrainerConfig:
         need(self.log_every_steps >= 1, f"log_every_steps must be >= 1, got {self.log_every_steps}")
         need(self.device in ("auto", "cpu", "cuda"), f"device must be auto, cpu or cuda, got {self.device!r}")
         need(self.num_threads is None or self.num_threads >= 1, f"num_threads must be >= 1, got {self.num_threads}")
+        need(self.precision in PRECISIONS, f"precision must be one of {PRECISIONS}, got {self.precision!r}")
 
     @classmethod
     def from_dict(cls, params: Mapping[str, Any] | None) -> TrainerConfig:
@@ -168,6 +179,7 @@ class TrainResult:
     best_metric: float | None
     stop_reason: str  # "epochs" | "max_steps" | "time_budget"
     wall_s: float
+    precision: str = "fp32"  # what the forward passes ran in ("fp32" / "bf16")
 
 
 def seed_everything(seed: int) -> None:
@@ -284,6 +296,9 @@ class Trainer:
         if cfg.num_threads is not None:
             torch.set_num_threads(cfg.num_threads)
         policy.to(self.device)
+        if cfg.channels_last:
+            policy.to(memory_format=torch.channels_last)
+        self.precision = resolve_precision(cfg.precision, self.device)
 
         self.sampler = DistributedSampler(
             train_dataset, num_replicas=self.dist.world_size, rank=self.dist.rank,
@@ -365,6 +380,9 @@ class Trainer:
         changed = sorted(k for k in new if k not in RESUMABLE_CHANGES and old.get(k) != new[k])
         if changed:
             raise ValueError(f"cannot resume {path} with different trainer options {changed}")
+        if ts.get("precision", "fp32") != self.precision:
+            raise ValueError(f"{path} was trained in {ts.get('precision', 'fp32')}, but precision={self.cfg.precision!r} "
+                             f"means {self.precision} here; set trainer.precision to {ts.get('precision', 'fp32')!r} to resume")
         if ts["world_size"] != self.dist.world_size:
             raise ValueError(f"{path} was written by {ts['world_size']} processes, resuming with {self.dist.world_size}")
         self.policy.load_state_dict(ckpt["state_dict"])
@@ -395,6 +413,7 @@ class Trainer:
             "scheduler": self.scheduler.state_dict(),
             "rng": all_rng,
             "trainer_config": config_to_dict(self.cfg),
+            "precision": self.precision,
         }
 
     def _save(self, name: str, finished: bool = False) -> Path:
@@ -404,7 +423,7 @@ class Trainer:
             state = self._trainer_state(finished)  # collective under DDP: every rank calls it
         else:
             state = {"epoch": self.epoch, "global_step": self.global_step, "best_metric": self.best_metric,
-                     "wall_s": self.wall_s}
+                     "wall_s": self.wall_s, "precision": self.precision}
         path = self.run_dir / name
         if self.dist.main:
             save_checkpoint(path, self.policy, state)
@@ -509,7 +528,8 @@ class Trainer:
         with torch.random.fork_rng(devices=devices):
             torch.manual_seed(self.cfg.seed + 7919)
             for batch in loader:
-                loss, _ = self.policy.loss(batch)
+                with autocast(self.precision, self.device):
+                    loss, _ = self.policy.loss(batch)
                 n = batch[QPOS].shape[0]
                 total += torch.tensor([float(loss) * n, n], dtype=torch.float64)
         self.policy.train(was_training)
@@ -519,7 +539,8 @@ class Trainer:
 
     def _train_step(self, batch: Mapping[str, torch.Tensor]) -> tuple[float, dict[str, float], float]:
         self.optimizer.zero_grad(set_to_none=True)
-        loss, logs = self.model(batch)
+        with autocast(self.precision, self.device):
+            loss, logs = self.model(batch)
         if not torch.isfinite(loss):
             raise FloatingPointError(f"non-finite loss {float(loss)} at step {self.global_step} ({logs})")
         loss.backward()
@@ -611,7 +632,7 @@ class Trainer:
         return TrainResult(
             run_dir=self.run_dir, last_checkpoint=last, best_checkpoint=best if best.exists() else None,
             global_step=self.global_step, epoch=self.epoch, best_metric=self.best_metric,
-            stop_reason=stop, wall_s=self.wall_s,
+            stop_reason=stop, wall_s=self.wall_s, precision=self.precision,
         )
 
     def _log_window(self, win: dict, win_logs: dict, bar, epoch: int | None = None) -> None:

@@ -399,6 +399,9 @@ class MTACTPolicy(Policy):
         pred, mu, logvar = self.model(
             batch[IMAGES].to(dev), batch[QPOS].to(dev, torch.float32), lang, actions, pad
         )
+        # The loss in fp32 also when the forward ran under bf16 autocast (no-op in fp32).
+        pred = pred.float()
+        mu, logvar = (None, None) if mu is None else (mu.float(), logvar.float())
         valid = (~pad).unsqueeze(-1).to(pred.dtype)
         # Mean over non-padded entries. The release multiplies by the mask and then averages over
         # all entries, padded ones included, which only rescales the L1 term per batch.
