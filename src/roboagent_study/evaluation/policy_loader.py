@@ -49,12 +49,16 @@ class PolicySpec:
 
     method: registered policy name or stand-in.  checkpoint: resolved file (None for stand-ins).
     device: torch device.  run: the run's label in result rows.
+    precision: the policy's forward in rollouts, as the trainer's option (``policies.precision``):
+        "auto" (bf16 autocast with channels-last weights where the device has bf16, else fp32),
+        "fp32" or "bf16".
     """
 
     method: str
     checkpoint: str | None
     device: str = "cpu"
     run: str = ""
+    precision: str = "auto"
 
     @property
     def batched(self) -> bool:
@@ -65,9 +69,27 @@ class PolicySpec:
         return True  # every registered policy implements ``Policy.act_batch``
 
     def build(self):
+        """The policy, with ``inference_precision`` (what ``inference_context`` runs it in) set."""
         if self.method in STAND_INS:
             return STAND_INS[self.method]()
-        return load_policy(self.checkpoint, self.device)
+        from ..policies.precision import resolve_precision
+
+        policy = load_policy(self.checkpoint, self.device)
+        policy.inference_precision = resolve_precision(self.precision, resolve_device(self.device))
+        if policy.inference_precision == "bf16":
+            import torch
+
+            policy.to(memory_format=torch.channels_last)  # oneDNN's fast layout for bf16 convolutions
+        return policy
+
+
+def inference_context(policy):
+    """The context ``act`` / ``act_batch`` run in: autocast to the policy's
+    ``inference_precision`` (fp32, i.e. none, for stand-ins and policies built elsewhere)."""
+    from ..policies.precision import autocast
+
+    precision = getattr(policy, "inference_precision", "fp32")
+    return autocast(precision, getattr(policy, "device", "cpu"))
 
 
 def policy_spec(method: str | None, checkpoint: str | os.PathLike | None, device: str = "cpu",

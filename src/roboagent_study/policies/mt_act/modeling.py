@@ -433,7 +433,7 @@ class MTACTPolicy(Policy):
             chunk, _, _ = self.model(images.to(dev), qpos.to(dev, torch.float32), lang)
         finally:
             self.train(was_training)
-        return chunk
+        return chunk.float()  # fp32 also under bf16 autocast: the executor aggregates chunks
 
     @torch.no_grad()
     def act_batch(self, obs: Mapping[str, Any]) -> np.ndarray:
