@@ -69,7 +69,7 @@ class PolicySpec:
         return True  # every registered policy implements ``Policy.act_batch``
 
     def build(self):
-        """The policy, with ``inference_precision`` (what ``inference_context`` runs it in) set."""
+        """The policy, its ``inference_precision`` resolved from ``precision``."""
         if self.method in STAND_INS:
             return STAND_INS[self.method]()
         from ..policies.precision import resolve_precision
@@ -81,15 +81,6 @@ class PolicySpec:
 
             policy.to(memory_format=torch.channels_last)  # oneDNN's fast layout for bf16 convolutions
         return policy
-
-
-def inference_context(policy):
-    """The context ``act`` / ``act_batch`` run in: autocast to the policy's
-    ``inference_precision`` (fp32, i.e. none, for stand-ins and policies built elsewhere)."""
-    from ..policies.precision import autocast
-
-    precision = getattr(policy, "inference_precision", "fp32")
-    return autocast(precision, getattr(policy, "device", "cpu"))
 
 
 def policy_spec(method: str | None, checkpoint: str | os.PathLike | None, device: str = "cpu",

@@ -26,7 +26,6 @@ from ..sim.env import RoboPenKitchenEnv
 from ..sim.tasks import get_task
 from .conditions import blocked_views, mask_views, perturb, perturb_step
 from .plan import EpisodeSpec, condition_seed
-from .policy_loader import inference_context
 
 #: Embedding lookup: instruction sentence -> (384,) float32.
 LangFn = Callable[[str], np.ndarray]
@@ -164,8 +163,7 @@ def run_episode(tenv: TimedEnv, policy, spec: EpisodeSpec, lang_of: LangFn, reco
     while not ep.done:
         obs = ep.policy_obs()
         t = time.perf_counter()
-        with inference_context(policy):
-            action = policy.act(obs)
+        action = policy.act(obs)
         ep.t["policy_s"] += time.perf_counter() - t
         if ep.step(action):
             _bind_and_reset(policy, tenv.env)
@@ -207,8 +205,7 @@ def run_lockstep(tenvs: Sequence[TimedEnv], policy, specs: Sequence[EpisodeSpec]
             if not e.done:
                 frozen[i] = e.policy_obs()
         t = time.perf_counter()
-        with inference_context(policy):
-            actions = np.asarray(policy.act_batch(stack_obs(frozen)))
+        actions = np.asarray(policy.act_batch(stack_obs(frozen)))
         dt = time.perf_counter() - t
         active = [i for i, e in enumerate(live) if not e.done]
         for i in active:

@@ -49,6 +49,7 @@ import torch
 from torch import Tensor, nn
 
 from roboagent_study.constants import POLICY_CAMERA_ORDER, QP_ARM, RGB_KEYS
+from roboagent_study.policies.precision import autocast
 
 # Batch keys (the contract above). Kept here until the data layer moves them to constants.py.
 IMAGES = "images"
@@ -207,6 +208,10 @@ class Policy(nn.Module, abc.ABC):
     name: ClassVar[str] = ""
     config_class: ClassVar[type]
     log_keys: ClassVar[tuple[str, ...]] = ()
+    #: Precision of the network forward in ``act`` / ``act_batch`` ("fp32" or "bf16"), set by
+    #: whoever builds the policy for rollouts (``evaluation.policy_loader``); the trainer
+    #: autocasts the training forward itself.
+    inference_precision: str = "fp32"
 
     def __init__(self, config, norm_stats: Mapping[str, Any]):
         super().__init__()
@@ -251,6 +256,11 @@ class Policy(nn.Module, abc.ABC):
         """The action (action_dim,) for one environment's observation dict."""
         batched = {k: (np.asarray(v)[None] if k in _OBS_ARRAY_KEYS else v) for k, v in obs.items()}
         return self.act_batch(batched)[0]
+
+    def inference_autocast(self):
+        """The context ``act``'s network forward runs in (``inference_precision``); outputs are
+        cast back to fp32 before anything else (chunk aggregation, sampling) uses them."""
+        return autocast(self.inference_precision, self.device)
 
     # --- bookkeeping ------------------------------------------------------------------------
     def config_dict(self) -> dict[str, Any]:

@@ -234,10 +234,11 @@ class PerStepPolicy(Policy):
         self.eval()
         try:
             dev = self.device
-            action = self.model(images.to(dev), qpos.to(dev, torch.float32), lang.to(dev, torch.float32))
+            with self.inference_autocast():
+                action = self.model(images.to(dev), qpos.to(dev, torch.float32), lang.to(dev, torch.float32))
         finally:
             self.train(was_training)
-        return action
+        return action.float()
 
     @torch.no_grad()
     def act_batch(self, obs: Mapping[str, Any]) -> np.ndarray:

@@ -176,7 +176,7 @@ def act_latency_ms(params: Mapping[str, Any], precision: str = "fp32", channels_
     policy = make_policy("mt_act", params, IDENTITY_STATS).eval()
     if channels_last:
         policy.to(memory_format=torch.channels_last)
-    precision = resolve_precision(precision, "cpu")
+    policy.inference_precision = resolve_precision(precision, "cpu")
     hw = policy.config.image_hw or (72, 128)
     rng = np.random.default_rng(0)
     obs = {RGB_KEYS[c]: rng.integers(0, 256, (*hw, 3), dtype=np.uint8) for c in POLICY_CAMERA_ORDER}
@@ -185,8 +185,7 @@ def act_latency_ms(params: Mapping[str, Any], precision: str = "fp32", channels_
     times = []
     for i in range(warmup + iters):
         t = time.perf_counter()
-        with autocast(precision, "cpu"):
-            policy.act(obs)
+        policy.act(obs)
         if i >= warmup:
             times.append(time.perf_counter() - t)
     return 1000 * statistics.median(times)

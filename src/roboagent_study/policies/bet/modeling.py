@@ -214,9 +214,11 @@ class BeTPolicy(Policy):
         self.eval()  # BatchNorm running statistics, no dropout
         try:
             qpos = self.normalizer.normalize_qpos(x[QPOS].to(dev))
-            lang_emb = self.model.lang_proj(x[LANG].to(dev))
-            frames, pad = self.history.push(self.model.encode_frames(x[IMAGES].to(dev), qpos, lang_emb))
-            return self.model.decode(frames, pad, lang_emb)
+            with self.inference_autocast():
+                lang_emb = self.model.lang_proj(x[LANG].to(dev))
+                frames, pad = self.history.push(self.model.encode_frames(x[IMAGES].to(dev), qpos, lang_emb))
+                logits, offsets = self.model.decode(frames, pad, lang_emb)
+            return logits.float(), offsets.float()
         finally:
             self.train(was_training)
 

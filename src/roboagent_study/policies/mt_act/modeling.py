@@ -430,7 +430,8 @@ class MTACTPolicy(Policy):
         try:
             dev = self.device
             lang = lang.to(dev, torch.float32) if (lang is not None and self.config.use_language) else None
-            chunk, _, _ = self.model(images.to(dev), qpos.to(dev, torch.float32), lang)
+            with self.inference_autocast():
+                chunk, _, _ = self.model(images.to(dev), qpos.to(dev, torch.float32), lang)
         finally:
             self.train(was_training)
         return chunk.float()  # fp32 also under bf16 autocast: the executor aggregates chunks

@@ -182,9 +182,10 @@ class RT1Policy(Policy):
         self.eval()  # BatchNorm running statistics, no dropout
         try:
             qpos = self.normalizer.normalize_qpos(x[QPOS].to(dev))
-            lang_emb = self.model.lang_proj(x[LANG].to(dev))
-            frames, pad = self.history.push(self.model.encode_frames(x[IMAGES].to(dev), qpos, lang_emb))
-            tokens = self.model.decode(frames, pad).argmax(dim=-1)
+            with self.inference_autocast():
+                lang_emb = self.model.lang_proj(x[LANG].to(dev))
+                frames, pad = self.history.push(self.model.encode_frames(x[IMAGES].to(dev), qpos, lang_emb))
+                tokens = self.model.decode(frames, pad).argmax(dim=-1)
         finally:
             self.train(was_training)
         action = self.normalizer.unnormalize_action(self.tokenizer.decode(tokens))
