@@ -132,7 +132,7 @@ def loader_samples_per_s(data_dirs: Sequence[str], study: Mapping[str, Any], bat
     return batches * batch_size / (time.perf_counter() - t0)
 
 
-def benchmark(params: Mapping[str, Any], trainer: Mapping[str, Any], rounds: int = 5, steps: int = 4,
+def benchmark(params: Mapping[str, Any], trainer: Mapping[str, Any], rounds: int = 4, steps: int = 3,
               warmup: int = 2, compile: bool = False) -> dict[str, Any]:
     """Baseline and recipe timed in ``rounds`` alternating rounds of ``steps`` steps each."""
     recipe = {"precision": trainer.get("precision", "fp32"), "channels_last": bool(trainer.get("channels_last", False)),
@@ -195,8 +195,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m roboagent_study.training.benchmark", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--params", default=None, help="params.yaml (default: the one above the working folder)")
-    parser.add_argument("--rounds", type=int, default=5)
-    parser.add_argument("--steps", type=int, default=4, help="steps per round and recipe")
+    parser.add_argument("--rounds", type=int, default=4)
+    parser.add_argument("--steps", type=int, default=3, help="steps per round and recipe")
     parser.add_argument("--threads", type=int, default=None, help="torch threads (default: the trainer's num_threads)")
     parser.add_argument("--compile", action="store_true", help="also torch.compile the recipe's loss")
     parser.add_argument("--loader", nargs="*", default=None, metavar="DIR",
