@@ -1,5 +1,6 @@
-"""Rollouts run the policy's forward in the trainer's precision option: bf16 where the CPU has
-it, fp32 elsewhere; actions come back in fp32 either way."""
+"""Rollouts run the policy's forward in the trainer's precision option (fp32 by default: faster
+at a rollout's small batch; "auto": bf16 where the CPU has it, fp32 elsewhere); actions come back
+in fp32 either way."""
 
 import numpy as np
 import pytest
@@ -40,7 +41,10 @@ def _actions(policy, steps=3):
 def test_auto_falls_back_to_fp32_in_rollouts_where_bf16_is_unsupported(monkeypatch, run_dir):
     monkeypatch.setattr(precision_mod, "bf16_supported", lambda device="cpu": False)
     spec, _ = policy_spec("mt_act", run_dir)
-    assert spec.precision == "auto" and spec.build().inference_precision == "fp32"
+    assert spec.precision == "fp32" and spec.build().inference_precision == "fp32"
+    auto = type(spec)(**{**spec.__dict__, "precision": "auto"}).build()
+    assert auto.inference_precision == "fp32"
+    assert auto.model.backbone.stem[0].weight.is_contiguous(memory_format=torch.channels_last)
 
 
 def test_bf16_rollouts_return_fp32_actions_close_to_fp32(run_dir):

@@ -49,16 +49,18 @@ class PolicySpec:
 
     method: registered policy name or stand-in.  checkpoint: resolved file (None for stand-ins).
     device: torch device.  run: the run's label in result rows.
-    precision: the policy's forward in rollouts, as the trainer's option (``policies.precision``):
-        "auto" (bf16 autocast with channels-last weights where the device has bf16, else fp32),
-        "fp32" or "bf16".
+    precision: the policy's forward in rollouts, the trainer's option (``policies.precision``):
+        "fp32" (the default), "bf16" (autocast) or "auto" (bf16 where the device has it). fp32
+        by default because a rollout's batch is small: MT-ACT's forward on 4 envs took 3x
+        longer under bf16 autocast than in fp32 on the 2-core Xeon (bf16 pays at batch 32).
+        Weights are channels-last either way (10% faster convolutions).
     """
 
     method: str
     checkpoint: str | None
     device: str = "cpu"
     run: str = ""
-    precision: str = "auto"
+    precision: str = "fp32"
 
     @property
     def batched(self) -> bool:
@@ -75,11 +77,10 @@ class PolicySpec:
         from ..policies.precision import resolve_precision
 
         policy = load_policy(self.checkpoint, self.device)
-        policy.inference_precision = resolve_precision(self.precision, resolve_device(self.device))
-        if policy.inference_precision == "bf16":
-            import torch
+        import torch
 
-            policy.to(memory_format=torch.channels_last)  # oneDNN's fast layout for bf16 convolutions
+        policy.inference_precision = resolve_precision(self.precision, resolve_device(self.device))
+        policy.to(memory_format=torch.channels_last)  # oneDNN's fast convolution layout
         return policy
 
 
