@@ -133,17 +133,22 @@ def loader_samples_per_s(data_dirs: Sequence[str], study: Mapping[str, Any], bat
 
 
 def benchmark(params: Mapping[str, Any], trainer: Mapping[str, Any], rounds: int = 4, steps: int = 3,
-              warmup: int = 2, compile: bool = False) -> dict[str, Any]:
-    """Baseline and recipe timed in ``rounds`` alternating rounds of ``steps`` steps each."""
+              warmup: int = 1, compile: bool = False, budget_s: float | None = 100.0) -> dict[str, Any]:
+    """Baseline and recipe timed in up to ``rounds`` alternating rounds of ``steps`` steps each;
+    no round starts once ``budget_s`` seconds of rounds have passed (at least one runs), so the
+    benchmark ends in bounded time on a loaded machine."""
     recipe = {"precision": trainer.get("precision", "fp32"), "channels_last": bool(trainer.get("channels_last", False)),
               "batch_size": int(trainer.get("batch_size", 8))}
     runs = {"baseline": _Recipe(params, **BASELINE), "recipe": _Recipe(params, **recipe, compile=compile)}
     for r in runs.values():
         r.steps(warmup)
     rates: dict[str, list[float]] = {k: [] for k in runs}
+    t0 = time.perf_counter()
     for _ in range(rounds):
         for k, r in runs.items():
             rates[k].append(r.steps(steps))
+        if budget_s is not None and time.perf_counter() - t0 > budget_s:
+            break
     base, new = statistics.median(rates["baseline"]), statistics.median(rates["recipe"])
     threads = torch.get_num_threads()
     out: dict[str, Any] = {
@@ -198,6 +203,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--rounds", type=int, default=4)
     parser.add_argument("--steps", type=int, default=3, help="steps per round and recipe")
     parser.add_argument("--threads", type=int, default=None, help="torch threads (default: the trainer's num_threads)")
+    parser.add_argument("--budget-s", type=float, default=100.0,
+                        help="start no timing round after this many seconds (the run ends in bounded time)")
     parser.add_argument("--compile", action="store_true", help="also torch.compile the recipe's loss")
     parser.add_argument("--loader", nargs="*", default=None, metavar="DIR",
                         help="also time the data loader alone on these RoboSet folders")
@@ -213,7 +220,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if threads:
         torch.set_num_threads(int(threads))
     params = dict(study["policies"]["mt_act"])
-    out = benchmark(params, trainer, args.rounds, args.steps, compile=args.compile)
+    out = benchmark(params, trainer, args.rounds, args.steps, compile=args.compile, budget_s=args.budget_s)
     if args.loader is not None:
         out["loader_samples_per_s"] = loader_samples_per_s(args.loader, study, int(trainer["batch_size"]))
     if args.act:
