@@ -122,7 +122,7 @@ policies:
 # One trainer for every policy (training/trainer.py: TrainerConfig documents each field).
 trainer:
   epochs: 1000
-  batch_size: 32              # paper table: 8, release: 64; 32 in bf16 is 2.3x the samples/s of 8 in fp32 here
+  batch_size: 32              # paper table: 8, release: 64; 32 in bf16: 2.2x the samples/s of 8 in fp32 (results/benchmarks)
   lr: 2.0e-4                  # paper: 1e-5 for 2000 epochs; a CPU budget needs more (x2 = sqrt of the batch's x4)
   weight_decay: 1.0e-4
   lr_schedule: cosine
