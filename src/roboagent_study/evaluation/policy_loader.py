@@ -49,12 +49,18 @@ class PolicySpec:
 
     method: registered policy name or stand-in.  checkpoint: resolved file (None for stand-ins).
     device: torch device.  run: the run's label in result rows.
+    precision: the policy's forward in rollouts, the trainer's option (``policies.precision``):
+        "fp32" (the default), "bf16" (autocast) or "auto" (bf16 where the device has it). fp32
+        by default because a rollout's batch is small: MT-ACT's forward on 4 envs took 3x
+        longer under bf16 autocast than in fp32 on the 2-core Xeon (bf16 pays at batch 32).
+        Weights are channels-last either way (10% faster convolutions).
     """
 
     method: str
     checkpoint: str | None
     device: str = "cpu"
     run: str = ""
+    precision: str = "fp32"
 
     @property
     def batched(self) -> bool:
@@ -65,9 +71,17 @@ class PolicySpec:
         return True  # every registered policy implements ``Policy.act_batch``
 
     def build(self):
+        """The policy, its ``inference_precision`` resolved from ``precision``."""
         if self.method in STAND_INS:
             return STAND_INS[self.method]()
-        return load_policy(self.checkpoint, self.device)
+        from ..policies.precision import resolve_precision
+
+        policy = load_policy(self.checkpoint, self.device)
+        import torch
+
+        policy.inference_precision = resolve_precision(self.precision, resolve_device(self.device))
+        policy.to(memory_format=torch.channels_last)  # oneDNN's fast convolution layout
+        return policy
 
 
 def policy_spec(method: str | None, checkpoint: str | os.PathLike | None, device: str = "cpu",

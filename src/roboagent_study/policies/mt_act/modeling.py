@@ -399,6 +399,9 @@ class MTACTPolicy(Policy):
         pred, mu, logvar = self.model(
             batch[IMAGES].to(dev), batch[QPOS].to(dev, torch.float32), lang, actions, pad
         )
+        # The loss in fp32 also when the forward ran under bf16 autocast (no-op in fp32).
+        pred = pred.float()
+        mu, logvar = (None, None) if mu is None else (mu.float(), logvar.float())
         valid = (~pad).unsqueeze(-1).to(pred.dtype)
         # Mean over non-padded entries. The release multiplies by the mask and then averages over
         # all entries, padded ones included, which only rescales the L1 term per batch.
@@ -427,10 +430,11 @@ class MTACTPolicy(Policy):
         try:
             dev = self.device
             lang = lang.to(dev, torch.float32) if (lang is not None and self.config.use_language) else None
-            chunk, _, _ = self.model(images.to(dev), qpos.to(dev, torch.float32), lang)
+            with self.inference_autocast():
+                chunk, _, _ = self.model(images.to(dev), qpos.to(dev, torch.float32), lang)
         finally:
             self.train(was_training)
-        return chunk
+        return chunk.float()  # fp32 also under bf16 autocast: the executor aggregates chunks
 
     @torch.no_grad()
     def act_batch(self, obs: Mapping[str, Any]) -> np.ndarray:
