@@ -77,3 +77,21 @@ def test_episode_log_appends_whole_rows_and_drops_a_cut_line(tmp_path):
     assert [r["episode"] for r in read_rows(tmp_path / "episodes.csv")] == [0, 1, 2, 3]
     with pytest.raises(ValueError, match="exists"):
         EpisodeLog(tmp_path, resume=False)
+
+
+def test_unapplied_perturbations_are_left_out_of_the_rate():
+    """A perturbed episode that was never perturbed counted in the perturbed rate before."""
+    texts = ["push cup 3.0cm", "nudge drawer_slide +0.030", "skipped: object in hand, goal fixed",
+             "not reached: ended at step 3"]
+    rows = []
+    for i, (text, success) in enumerate(zip(texts, [0, 1, 1, 1])):
+        r = _row(condition="perturbed", episode=i, success=success)
+        r["perturbation"] = text
+        rows.append(r)
+    rows.append(_row(condition="none", episode=9, success=1))
+    rate = metrics.condition_table(rows).set_index("condition")
+    assert rate.loc["perturbed", "n"] == 2 and rate.loc["perturbed", "successes"] == 1
+    assert rate.loc["none", "n"] == 1
+    assert metrics.level_table(rows).set_index("condition").loc["perturbed", "n"] == 2
+    t = metrics.perturbation_table(rows).iloc[0]
+    assert (t["episodes"], t["applied"], t["not_applied"]) == (4, 2, 2)

@@ -7,6 +7,10 @@ nothing else, so it can be recomputed for any subset, pooled over runs, or re-dr
 Per activity, task rows count towards every activity their task belongs to (the paper's
 per-activity bars average over the activity's tasks); whole-activity episodes (``kind ==
 "activity"``) are summarised separately by ``activity_table``.
+
+A ``perturbed`` episode whose perturbation was not applied (skipped, or the episode ended
+before it: ``conditions.perturbation_applied``) measured nothing about perturbations: it is
+left out of every rate (``measured``) and counted by ``perturbation_table``.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ from typing import Any
 
 import pandas as pd
 
+from .conditions import perturbation_applied
 from .results import EPISODE_COLUMNS, TIMING_COLUMNS
 
 Z95 = 1.959963984540054  # two-sided 95% normal quantile
@@ -62,8 +67,30 @@ def _rate_table(df: pd.DataFrame, by: Sequence[str]) -> pd.DataFrame:
     return g[cols]
 
 
+def measured(df: pd.DataFrame) -> pd.DataFrame:
+    """The rows that measure their condition: all but perturbed episodes left unperturbed."""
+    if df.empty or "condition" not in df:
+        return df
+    unperturbed = (df["condition"] == "perturbed") & ~df["perturbation"].map(perturbation_applied)
+    return df[~unperturbed]
+
+
 def _tasks(df: pd.DataFrame) -> pd.DataFrame:
-    return df[df["kind"] == "task"]
+    return measured(df[df["kind"] == "task"])
+
+
+def perturbation_table(rows, by: Sequence[str] = ("method", "run", "level")) -> pd.DataFrame:
+    """Perturbed episodes per group: how many, how many were really perturbed (and so count in
+    the rate), how many were skipped or ended before the perturbation step."""
+    cols = [*by, "episodes", "applied", "not_applied"]
+    df = to_frame(rows)
+    df = df[df["condition"] == "perturbed"] if not df.empty else df
+    if df.empty:
+        return pd.DataFrame(columns=cols)
+    df = df.assign(applied=df["perturbation"].map(perturbation_applied).astype(int))
+    g = df.groupby(list(by), sort=True).agg(episodes=("applied", "size"), applied=("applied", "sum")).reset_index()
+    g["not_applied"] = g["episodes"] - g["applied"]
+    return g[cols]
 
 
 def task_table(rows, by: Sequence[str] = ("method", "run", "level", "condition")) -> pd.DataFrame:
@@ -96,7 +123,7 @@ def activity_task_table(rows, by: Sequence[str] = ("method", "run", "level", "co
 def activity_table(rows, by: Sequence[str] = ("method", "run", "level", "condition")) -> pd.DataFrame:
     """Whole-activity episodes: full-activity success (Wilson) and mean tasks completed."""
     df = to_frame(rows)
-    df = df[df["kind"] == "activity"]
+    df = measured(df[df["kind"] == "activity"])
     out = _rate_table(df, [*by, "activity"])
     if df.empty:
         return out.assign(mean_tasks_completed=[], n_tasks=[])
@@ -108,7 +135,7 @@ def activity_table(rows, by: Sequence[str] = ("method", "run", "level", "conditi
 def activity_progress_table(rows, by: Sequence[str] = ("method", "run", "level", "condition")) -> pd.DataFrame:
     """Whole-activity episodes: share of episodes that got through the first k tasks, k = 1..n."""
     df = to_frame(rows)
-    df = df[df["kind"] == "activity"]
+    df = measured(df[df["kind"] == "activity"])
     recs = []
     for keys, g in df.groupby([*by, "activity"], sort=True):
         n_tasks = int(g["n_tasks"].max())
