@@ -27,7 +27,7 @@ augment:
   fraction: 0.4             # share of the demonstration files augmented: the stage's time (~8 min here)
   modes: [object, background]   # copy k paints modes[k % len(modes)]
   # prompts / object_prompts: the text-prompt banks (default: augment/config.py DEFAULT_PROMPTS,
-  # e.g. "a wooden cutting board", "blue tiles"; DEFAULT_OBJECT_PROMPTS, e.g. "a red ceramic bowl")
+  # e.g. "a wooden cutting board", "grey granite"; DEFAULT_OBJECT_PROMPTS, e.g. "a grey ceramic object")
   segmenter: region_growing     # or sam (+ sam_checkpoint: path)
   inpainter: procedural         # or diffusion (+ diffusion_model: local diffusers folder)
   seed: 0

@@ -10,26 +10,30 @@ from typing import Any
 from ..constants import CAMERAS
 
 #: Prompts in the spirit of the paper's hand-written ones ("fruits on a table", ...): surfaces
-#: and scenes for the background, objects for the interaction object.
+#: and scenes for the background, objects for the interaction object. They name no colour,
+#: material or thing of the looks held out for evaluation (``sim.scenes.held_out_appearance``:
+#: the L2 backgrounds and distractors, the L3 objects, the L4 kitchen), so the augmentation
+#: cannot paint the test set's looks; variety comes from patterns (wood, stone, cloth, dots,
+#: metal) and lightness. Checked by ``tests/augment/test_held_out_prompts.py``.
 DEFAULT_PROMPTS: tuple[str, ...] = (
     "a wooden cutting board",
-    "fruits on a table",
-    "blue tiles",
-    "white marble",
-    "a red checkered tablecloth",
-    "green striped fabric",
-    "dark walnut wood",
+    "dark brown walnut wood",
+    "light beige oak planks",
     "grey granite",
+    "black stone",
+    "beige linen cloth",
+    "cream and black polka dotted fabric",
+    "brushed silver steel",
 )
 DEFAULT_OBJECT_PROMPTS: tuple[str, ...] = (
-    "a red ceramic bowl",
-    "a yellow plastic object",
-    "a blue metal object",
-    "a green ceramic object",
-    "an orange",
+    "a grey ceramic object",
+    "a black metal object",
+    "a silver steel object",
+    "a beige porcelain object",
     "a wooden block",
-    "a purple polka dotted object",
-    "a white marble object",
+    "a dark brown wooden object",
+    "a cream and black polka dotted object",
+    "a light grey marble object",
 )
 #: Augmentation modes (paper, appendix): repaint the object under manipulation, repaint the
 #: background objects and surfaces around it, or both at once.

@@ -1,4 +1,5 @@
-"""Scenes declared as data: the 10 training scenes, the unseen L2 looks and the L4 kitchen.
+"""Scenes declared as data: the 10 training scenes, the unseen L2 looks and the L4 kitchen,
+and the held-out looks in words (``held_out_appearance``).
 
 A scene is applied at reset through model fields (materials, lights, fixture placement), so
 every scene and level shares one compiled model.
@@ -53,3 +54,39 @@ L4_SCENE = Scene("kitchen_l4", "new_table_stripes", "new_wall_purple", (0.55, 0.
                  {"cabinet": (0.02, 0.0), "oven": (-0.02, 0.0), "toaster": (0.0, 0.0)}, (), mirror=True)
 
 SCENES = {s.name: s for s in TRAIN_SCENES + (L4_SCENE,)}
+
+#: The objects of new appearance that only the L3 tasks use (``tasks._build_registry``).
+L3_OBJECTS = ("banana", "watermelon")
+
+#: Each held-out look in words: its colours, pattern and material, as a person would name them
+#: (``kitchen.SURFACE_MATERIALS`` and ``kitchen._add_objects`` build them). The augmentation's
+#: prompt banks must name none of these colours, materials or things, or the L2-L4 gains of
+#: augmentation would be measured on looks it was told to paint
+#: (``tests/augment/test_held_out_prompts.py`` checks both).
+APPEARANCE = {
+    "new_table_red": "a red checkered table",
+    "new_table_green": "a plain green table",
+    "new_table_stripes": "a blue and yellow striped table",
+    "new_wall_purple": "a plain purple wall",
+    "new_wall_tiles": "teal and white tiles",
+    "d_new_0": "an orange fruit",
+    "d_new_1": "a blue bottle",
+    "d_new_2": "a pink brick",
+    "d_new_3": "a cyan pill box",
+    "banana": "a yellow banana fruit",
+    "watermelon": "a red watermelon slice fruit with a green rind",
+}
+
+
+def held_out_appearance() -> dict[str, list[str]]:
+    """The looks no training scene shows, by level, in words (``APPEARANCE``):
+    L2 backgrounds and distractors, L3 objects, the L4 kitchen."""
+    l4 = [APPEARANCE[L4_SCENE.table], APPEARANCE[L4_SCENE.wall]]
+    if L4_SCENE.mirror:
+        l4.append("the drawer cabinet and the oven on swapped sides")
+    return {
+        "L2 backgrounds": [APPEARANCE[m] for m in (*L2_TABLES, *L2_WALLS)],
+        "L2 distractors": [APPEARANCE[d] for d in L2_DISTRACTORS],
+        "L3 objects": [APPEARANCE[o] for o in L3_OBJECTS],
+        "L4 kitchen": l4,
+    }
