@@ -1,4 +1,5 @@
-"""The ``roboagent-study evaluate`` sub-command (heavy imports happen only when it runs).
+"""The ``roboagent-study evaluate`` and ``audit`` sub-commands (heavy imports happen only when
+they run).
 
 ::
 
@@ -7,7 +8,10 @@
     roboagent-study evaluate --checkpoint runs/mt_act_s0 --level L1 --conditions none blocked_1 perturbed
     roboagent-study evaluate --checkpoint runs/mt_act_s0 --level L1 --activities all
 
+    roboagent-study audit --levels L1 L2 --hold-episodes 2 --random-episodes 10 --check
+
 Rows go to ``results/evaluation/<run>/episodes.csv`` (``--out`` to change); a rerun resumes.
+The audit's rows go to ``<out>/<method>/episodes.csv`` and its table to ``--table``.
 Options left out come from the ``evaluation`` section of ``--params`` (default ``params.yaml``
 when it exists), then from ``EvalConfig``'s defaults.
 """
@@ -131,6 +135,57 @@ def _evaluate(args: argparse.Namespace) -> int:
     return 1 if result.errors else 0
 
 
+DEFAULT_AUDIT_OUT = Path("results") / "audit"
+
+
+def _audit(args: argparse.Namespace) -> int:
+    from .audit import DEFAULT_EPISODES, AuditConfig, failing, run_audit
+
+    episodes = {m: getattr(args, f"{m}_episodes") or args.episodes or n for m, n in DEFAULT_EPISODES.items()}
+    kw = {"levels": args.levels} if args.levels else {}
+    config = AuditConfig(methods=tuple(args.methods), episodes=episodes, tasks=args.tasks,
+                         image_size=tuple(args.image_size), horizon=args.horizon, workers=args.workers, **kw)
+    out = Path(args.out)
+    try:
+        table = run_audit(config, out, table_path=args.table, progress=not args.quiet,
+                          log=lambda m: print(m, file=sys.stderr))
+    except RuntimeError as err:
+        print(f"roboagent-study audit: error: {err}", file=sys.stderr)
+        return 1
+    if args.markdown:
+        from ..analysis.protocol import audit_markdown
+
+        Path(args.markdown).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.markdown).write_text(audit_markdown(table))
+    bad = failing(table)
+    print(table.to_string(index=False, float_format=lambda v: f"{v:.2f}"))
+    print(f"{len(table)} task-levels audited; {len(bad)} solved without the policy"
+          + (": " + ", ".join(f"{r.task}@{r.level}" for r in bad.itertuples()) if len(bad) else ""))
+    return 1 if args.check and len(bad) else 0
+
+
+def add_audit_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--methods", nargs="+", default=["hold", "random", "expert"],
+                        help="stand-ins to roll out: hold random expert")
+    parser.add_argument("--level", "--levels", dest="levels", nargs="+", default=None,
+                        help="levels to audit (default: train L1 L2 L3 L4); each task at those it is valid for")
+    parser.add_argument("--tasks", nargs="+", default=None, help="task names (default: every task)")
+    parser.add_argument("--episodes", type=int, default=None, help="episodes per task and level, every method")
+    for m, n in (("hold", 2), ("random", 10), ("expert", 5)):
+        parser.add_argument(f"--{m}-episodes", type=int, default=None,
+                            help=f"episodes per task and level of {m} (default {n}; overrides --episodes)")
+    parser.add_argument("--image-size", type=int, nargs=2, metavar=("H", "W"), default=(24, 32),
+                        help="camera image size (the stand-ins do not look: small is faster)")
+    parser.add_argument("--horizon", type=int, default=None, help="steps per task (default: each task's own)")
+    parser.add_argument("--workers", type=int, default=1, help="rollout processes (0 = all cores)")
+    parser.add_argument("--out", default=str(DEFAULT_AUDIT_OUT), help="folder of the rows (one per method)")
+    parser.add_argument("--table", default=None, help="CSV of the per-task-and-level table (default <out>/audit.csv)")
+    parser.add_argument("--markdown", default=None, help="also write the table as Markdown to this file")
+    parser.add_argument("--check", action="store_true",
+                        help="exit 1 when hold succeeds on a task or random on 5%% or more of its episodes")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
 def add_commands(subparsers) -> None:
     parser = subparsers.add_parser(
         "evaluate",
@@ -142,3 +197,11 @@ def add_commands(subparsers) -> None:
     )
     add_evaluate_arguments(parser)
     parser.set_defaults(handler=_evaluate)
+    audit = subparsers.add_parser(
+        "audit",
+        help="the task audit: hold / random / expert stand-ins on every task at every level",
+        description="Roll out the hold, random and expert stand-ins on every task at every level it is valid "
+                    "for: a task the hold or random stand-in solves does not need the policy.",
+    )
+    add_audit_arguments(audit)
+    audit.set_defaults(handler=_audit)
