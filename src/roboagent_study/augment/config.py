@@ -38,6 +38,8 @@ DEFAULT_OBJECT_PROMPTS: tuple[str, ...] = (
 #: Augmentation modes (paper, appendix): repaint the object under manipulation, repaint the
 #: background objects and surfaces around it, or both at once.
 MODES = ("object", "background", "both")
+#: Skills whose interaction object is a fixture's moving part (drawer, oven door, toaster lever).
+FIXTURE_SKILLS = ("Slide-Open", "Slide-Close", "Flap-Open", "Flap-Close", "Plunge")
 SEGMENTERS = ("region_growing", "sam")
 INPAINTERS = ("procedural", "diffusion")
 
@@ -75,6 +77,10 @@ class AugmentConfig:
     object_margin: pixels around the object mask kept out of background regions.
     color_tol: largest Lab colour step inside one region (region growing).
     object_radius: metres; the object region stays inside this ball around the prompt.
+    fixture_skills: skills (the trajectory's ``skill`` attribute) whose object is a fixture's
+        moving part: a prompt point finds only its handle (object-mask IoU ~0.02), so the part
+        is found by its motion instead (``segment.moving_part_masks``; needs depth).
+    fixture_radius: metres; the moving part is looked for within this distance of the hand.
     min_region: smallest background region, as a fraction of the image.
     background_fraction: probability that a background region is repainted.
     max_track_gap: frames the object mask is carried by tracking alone before it is dropped.
@@ -104,6 +110,8 @@ class AugmentConfig:
     object_margin: int = 0
     color_tol: float = 9.0
     object_radius: float = 0.12
+    fixture_skills: tuple[str, ...] = FIXTURE_SKILLS
+    fixture_radius: float = 0.5
     min_region: float = 0.004
     background_fraction: float = 0.6
     max_track_gap: int = 5
@@ -118,6 +126,7 @@ class AugmentConfig:
         self.prompts = tuple(self.prompts)
         self.object_prompts = tuple(self.object_prompts) or self.prompts
         self.cameras = tuple(self.cameras)
+        self.fixture_skills = tuple(self.fixture_skills)
         if isinstance(self.n, bool) or not isinstance(self.n, int) or self.n < 0:
             raise ValueError(f"n (augmented copies per trajectory) must be an int >= 0, got {self.n!r}")
         if not self.prompts:
@@ -131,6 +140,11 @@ class AugmentConfig:
         bad = [m for m in self.modes if m not in MODES]
         if bad:
             raise ValueError(f"unknown augmentation modes {bad}; valid: {MODES}")
+        from ..sim.tasks import SKILLS
+
+        bad = [k for k in self.fixture_skills if k not in SKILLS]
+        if bad:
+            raise ValueError(f"unknown fixture_skills {bad}; valid skills: {SKILLS}")
         bad = [c for c in self.cameras if c not in CAMERAS]
         if bad or not self.cameras:
             raise ValueError(f"cameras must be a non-empty subset of {CAMERAS}, got {self.cameras}")
@@ -157,7 +171,7 @@ class AugmentConfig:
             v = getattr(self, name)
             if not 0.0 <= v <= 1.0:
                 raise ValueError(f"{name} must be in [0, 1], got {v}")
-        for name in ("depth_tolerance", "color_tol", "object_radius", "min_region"):
+        for name in ("depth_tolerance", "color_tol", "object_radius", "fixture_radius", "min_region"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
         if not 0.0 < self.gripper_threshold < 1.0:

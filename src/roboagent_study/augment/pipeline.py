@@ -5,6 +5,8 @@ Per trajectory (:func:`analyse_trial`, shared by all copies)::
     joint angles --FK--> link poses --calibration--> robot mask + depth, per camera and frame
     gripper command --> held steps --> object frame (tracking.object_poses) --> 3-D prompt point
     image + depth + robot mask + prompt --segmenter--> interaction-object mask (tracked)
+      (a fixture skill's part -- drawer, oven door, lever: depth through time + FK hand
+       --segment.moving_part_masks--> the part that moved)
     image + depth - robot - object --segmenter--> background region proposals
 
 Per copy ``k`` (:func:`augment_copy`)::
@@ -30,6 +32,7 @@ from ..data.roboset import (
     ATTR_AUGMENT_COPY,
     ATTR_AUGMENTED,
     ATTR_PROMPT,
+    ATTR_SKILL,
     ATTR_SOURCE_TRAJECTORY,
     ATTR_TRAJECTORY_ID,
     TrialData,
@@ -40,7 +43,8 @@ from .calibration import CameraCalibration, backproject, kitchen_calibration, lo
 from .config import AugmentConfig
 from .inpaint import DiffusionInpainter, Inpainter, ProceduralInpainter, luminance, prompt_seed
 from .robot_mask import EE_FRAME, RobotModel, robot_masks
-from .segment import ObjectPrompt, RegionGrowingSegmenter, SamSegmenter, SegmentationInput, Segmenter
+from .segment import ObjectPrompt, RegionGrowingSegmenter, SamSegmenter, SegmentationInput, Segmenter, \
+    moving_part_masks
 from .tracking import VoxelSelection, held_steps, object_poses, warp_mask, world_points
 
 ATTR_MODE = "augment_mode"
@@ -155,6 +159,41 @@ def _colour_match(rgb: np.ndarray, where: np.ndarray, ref_rgb: np.ndarray, ref_m
     return ok
 
 
+def _background_regions(backends: Backends, rgb: np.ndarray, xyz, rob: np.ndarray, obj: np.ndarray,
+                        lab: np.ndarray, cfg: AugmentConfig) -> None:
+    """Label (in place, ``lab``) the background proposals: everything neither robot nor object."""
+    H, W = rob.shape
+    exclude = rob | _dilate(obj, cfg.object_margin)
+    props = backends.segmenter.propose_regions(SegmentationInput(rgb, xyz, exclude))
+    k = 0
+    for p in props:
+        if (p & exclude).sum() > MAX_PROPOSAL_OVERLAP * p.sum():
+            continue
+        free = p & ~exclude & (lab < 0)
+        if free.sum() >= cfg.min_region * H * W:
+            lab[free] = k
+            k += 1
+
+
+def fixture_part_masks(trial: TrialData, cal: dict[str, CameraCalibration], poses: dict[str, np.ndarray],
+                       depths: dict[str, np.ndarray | None], rmasks: dict[str, np.ndarray],
+                       cfg: AugmentConfig) -> dict[str, np.ndarray] | None:
+    """The moving part's masks (``segment.moving_part_masks``) of a fixture trajectory; None
+    without depth in every camera (the part is then segmented from the prompt)."""
+    if any(depths[c] is None for c in cal):
+        return None
+    n = trial.num_steps
+    xyz, Twc, robot = {}, {}, {}
+    for c, cam in cal.items():
+        T = cam.world_pose(poses)
+        Twc[c] = np.broadcast_to(T, (n, 4, 4)) if T.ndim == 2 else T
+        xyz[c] = np.stack([backproject(depths[c][t], cam.K) for t in range(n)])
+        # one pixel of margin around the robot: its silhouette edge blends both depths
+        robot[c] = np.stack([_dilate(m, 1) for m in rmasks[c]])
+    return moving_part_masks({c: trial.rgb(c) for c in cal}, xyz, Twc, robot, {c: cal[c].fixed for c in cal},
+                             poses[EE_FRAME][:, :3, 3], radius=cfg.fixture_radius, color_tol=cfg.color_tol)
+
+
 def analyse_trial(trial: TrialData, backends: Backends, cfg: AugmentConfig,
                   calibration: dict[str, CameraCalibration] | None = None) -> TrajectoryAnalysis:
     """Robot, object and background masks of every frame and camera (see the module docstring)."""
@@ -170,6 +209,9 @@ def analyse_trial(trial: TrialData, backends: Backends, cfg: AugmentConfig,
     depths = {c: _depth(trial, c) for c in cal}
     rmasks, _ = robot_masks(robot, cal, trial.qp_arm, trial.qp_ee, depths, cfg.depth_tolerance, poses)
     n = trial.num_steps
+    parts = None
+    if trial.attrs.get(ATTR_SKILL) in cfg.fixture_skills:
+        parts = fixture_part_masks(trial, cal, poses, depths, rmasks, cfg)
     tracks = {}
     for name, cam in cal.items():
         Twc = cam.world_pose(poses)
@@ -184,6 +226,10 @@ def analyse_trial(trial: TrialData, backends: Backends, cfg: AugmentConfig,
             target = world_to_camera(prompt_world[t], Twc[t])
             uv = project(target, cam.K)
             prompt_px[t] = uv
+            if parts is not None:   # a fixture's moving part, found by its motion
+                obj[t] = parts[name][t] & ~rob[t]
+                _background_regions(backends, rgb[t], xyz, rob[t], obj[t], regions[t], cfg)
+                continue
             image = SegmentationInput(rgb[t], xyz, rob[t])
             up = Twc[t][2, :3]   # the world's +z in the camera frame
             seg = backends.segmenter.segment_object(
@@ -209,18 +255,7 @@ def analyse_trial(trial: TrialData, backends: Backends, cfg: AugmentConfig,
             else:  # lost: nothing rather than a leak into the table
                 obj[t], gap = (np.zeros_like(seg) if leaked else seg), 0
             xyz_prev = xyz
-            # background proposals: everything that is neither robot nor object
-            exclude = rob[t] | _dilate(obj[t], cfg.object_margin)
-            props = backends.segmenter.propose_regions(SegmentationInput(rgb[t], xyz, exclude))
-            lab = regions[t]
-            k = 0
-            for p in props:
-                if (p & exclude).sum() > MAX_PROPOSAL_OVERLAP * p.sum():
-                    continue
-                free = p & ~exclude & (lab < 0)
-                if free.sum() >= cfg.min_region * H * W:
-                    lab[free] = k
-                    k += 1
+            _background_regions(backends, rgb[t], xyz, rob[t], obj[t], regions[t], cfg)
         luma = [luminance(rgb[t])[obj[t]] for t in range(n) if obj[t].any()]
         obj_luma = float(np.median(np.concatenate(luma))) if luma else float("nan")
         tracks[name] = CameraTrack(cam, np.array(Twc), rob, obj, regions, prompt_px, obj_luma)

@@ -12,7 +12,12 @@ interface (:class:`Segmenter`):
 - :class:`SamSegmenter`: SegmentAnything (``pip install segment-anything`` and a checkpoint),
   imported only when built. It prompts with the projected point, as the paper does.
 
-Neither reads simulator segmentation; the robot mask passed in comes from forward kinematics.
+The moving part of a fixture (a drawer, an oven door, a toaster lever) is not an object a prompt
+point finds: the point lands on its handle, and the part is larger than any ball around it.
+:func:`moving_part_masks` finds it by what it does instead -- it moves while the robot works it
+-- from depth alone (see there).
+
+Nothing here reads simulator segmentation; the robot mask passed in comes from forward kinematics.
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ import numpy as np
 from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
 
 
 @dataclass
@@ -236,6 +242,71 @@ class RegionGrowingSegmenter:
                 break
             out.append(labels == k)
         return out
+
+
+# --- moving parts of fixtures --------------------------------------------------------------------
+def moving_part_masks(rgb: dict[str, np.ndarray], xyz: dict[str, np.ndarray], T_world_cam: dict[str, np.ndarray],
+                      robot: dict[str, np.ndarray], fixed: dict[str, bool], centre: np.ndarray,
+                      radius: float = 0.5, depth_tol: float = 0.015, near: float = 0.015, min_share: float = 0.3,
+                      color_tol: float = 9.0) -> dict[str, np.ndarray]:
+    """(N, H, W) bool masks, per camera, of the part a trajectory moves (a fixture's drawer or door).
+
+    rgb: camera -> (N, H, W, 3) uint8.  xyz: camera -> (N, H, W, 3) camera-frame points from
+    depth (NaN or z <= 0 where no reading).  T_world_cam: camera -> (N, 4, 4) poses.
+    robot: camera -> (N, H, W) bool pixels to leave out (the FK robot mask).
+    fixed: camera -> whether the camera is fixed.  centre: (N, 3) the hand's position (FK).
+
+    1. A fixed camera sees the static scene at every pixel at least once: the farthest depth a
+       pixel shows through the trajectory (robot frames left out) is its background. A pixel
+       nearer than that by ``depth_tol``, within ``radius`` of the hand, shows something that
+       moved there: the part.
+    2. Those pixels' world points, from every fixed camera, are the part's surface at frame t;
+       a pixel of any camera (the wrist camera too) whose world point lies within ``near`` of
+       that surface shows the part.
+    3. Part pixels seed colour-and-depth regions: a region ``min_share`` of whose pixels are
+       part pixels joins the mask whole (a drawer's uniform front, where it overlaps its own
+       start position and so never changes depth).
+    """
+    cams = list(rgb)
+    n = len(centre)
+    world = {}
+    for c in cams:
+        with np.errstate(invalid="ignore"):
+            p = np.where((xyz[c][..., 2:] > 0) & np.isfinite(xyz[c]), xyz[c], np.nan)
+        R, t = T_world_cam[c][:, None, None, :3, :3], T_world_cam[c][:, None, None, :3, 3]
+        world[c] = np.einsum("nhwij,nhwj->nhwi", np.broadcast_to(R, (*p.shape[:3], 3, 3)), p) + t
+    detected: dict[str, np.ndarray] = {}
+    for c in cams:
+        if not fixed[c]:
+            continue
+        z = xyz[c][..., 2]
+        with np.errstate(invalid="ignore"):
+            seen = ~robot[c] & (z > 0)
+        far = np.where(seen, z, -np.inf).max(axis=0)
+        dist = np.linalg.norm(world[c] - np.asarray(centre)[:, None, None, :], axis=-1)
+        with np.errstate(invalid="ignore"):
+            detected[c] = seen & (z < far[None] - depth_tol) & (dist < radius)
+    out = {c: np.zeros(robot[c].shape, bool) for c in cams}
+    for t in range(n):
+        pts = np.concatenate([world[c][t][detected[c][t]] for c in detected] or [np.zeros((0, 3))])
+        if not len(pts):
+            continue
+        tree = cKDTree(pts)
+        for c in cams:
+            p = world[c][t]
+            ok = np.isfinite(p).all(-1) & ~robot[c][t]
+            hit = np.zeros(ok.shape, bool)
+            if ok.any():
+                d, _ = tree.query(p[ok], distance_upper_bound=near)
+                hit[ok] = np.isfinite(d)
+            if c in detected:
+                hit |= detected[c][t]
+            labels = _similarity_components(_lab(rgb[c][t]), xyz[c][t], ~robot[c][t], color_tol, 0.01, 0.03)
+            cnt = np.bincount(labels[labels >= 0], minlength=labels.max() + 1)
+            hits = np.bincount(labels[hit & (labels >= 0)], minlength=labels.max() + 1)
+            keep = (hits > 0) & (hits >= min_share * cnt)
+            out[c][t] = ((labels >= 0) & keep[np.maximum(labels, 0)]) | hit
+    return out
 
 
 # --- SegmentAnything ---------------------------------------------------------------------------
