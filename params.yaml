@@ -28,6 +28,9 @@ augment:
   modes: [object, background]   # copy k paints modes[k % len(modes)]
   # prompts / object_prompts: the text-prompt banks (default: augment/config.py DEFAULT_PROMPTS,
   # e.g. "a wooden cutting board", "grey granite"; DEFAULT_OBJECT_PROMPTS, e.g. "a grey ceramic object")
+  # they name no colour, material or thing of the held-out looks (sim/scenes.py held_out_appearance)
+  # fixture_skills / fixture_radius: drawer, oven-door and lever tasks get their object mask from the
+  # part's motion (default: augment/config.py FIXTURE_SKILLS, 0.5 m around the hand)
   segmenter: region_growing     # or sam (+ sam_checkpoint: path)
   inpainter: procedural         # or diffusion (+ diffusion_model: local diffusers folder)
   seed: 0
