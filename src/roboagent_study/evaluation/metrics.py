@@ -69,7 +69,7 @@ def _rate_table(df: pd.DataFrame, by: Sequence[str]) -> pd.DataFrame:
 
 def measured(df: pd.DataFrame) -> pd.DataFrame:
     """The rows that measure their condition: all but perturbed episodes left unperturbed."""
-    if df.empty or "condition" not in df:
+    if df.empty or "condition" not in df or "perturbation" not in df:
         return df
     unperturbed = (df["condition"] == "perturbed") & ~df["perturbation"].map(perturbation_applied)
     return df[~unperturbed]
