@@ -34,7 +34,7 @@ def add_evaluate_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--checkpoint", default=None,
                         help="checkpoint file or training run folder (best.pt, else last.pt)")
     parser.add_argument("--method", default=None,
-                        help="policy name to expect in the checkpoint, or a stand-in without one: expert, hold")
+                        help="policy name to expect in the checkpoint, or a stand-in without one: expert, hold, random")
     parser.add_argument("--level", "--levels", dest="levels", nargs="+", default=None,
                         help="generalization level(s): L1 L2 L3 L4 (train for a sanity check)")
     parser.add_argument("--episodes", type=int, default=None, help="episodes per task and level")

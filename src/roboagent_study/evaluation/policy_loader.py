@@ -1,7 +1,7 @@
 """The one place the harness touches the training code: method names and checkpoint loading.
 
 A *method* is a registered policy name (``policies.registry``; its weights come from a
-checkpoint) or a stand-in (``stand_ins.STAND_INS``: ``expert``, ``hold``; no checkpoint).
+checkpoint) or a stand-in (``stand_ins.STAND_INS``: ``expert``, ``hold``, ``random``; no checkpoint).
 ``--checkpoint`` is a checkpoint file or a run folder (``best.pt``, else ``last.pt``, as the
 trainer writes them). Should the checkpoint format change, only this module changes.
 """
