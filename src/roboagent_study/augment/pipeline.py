@@ -179,8 +179,9 @@ def fixture_part_masks(trial: TrialData, cal: dict[str, CameraCalibration], pose
                        depths: dict[str, np.ndarray | None], rmasks: dict[str, np.ndarray],
                        cfg: AugmentConfig) -> dict[str, np.ndarray] | None:
     """The moving part's masks (``segment.moving_part_masks``) of a fixture trajectory; None
-    without depth in every camera (the part is then segmented from the prompt)."""
-    if any(depths[c] is None for c in cal):
+    without depth in every camera or without a fixed camera (the part is then segmented from
+    the prompt)."""
+    if any(depths[c] is None for c in cal) or not any(cam.fixed for cam in cal.values()):
         return None
     n = trial.num_steps
     xyz, Twc, robot = {}, {}, {}
