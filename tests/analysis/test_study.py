@@ -37,8 +37,9 @@ def episodes(ev, level, task, successes, n=10, condition="none"):
     return [{"method": ev, "run": ev, "kind": "task", "task": task, "skill": t.skill,
              "activity": ";".join(t.activities), "level": level, "condition": condition, "episode": i, "seed": i,
              "success": int(i < successes), "steps": 10, "tasks_completed": int(i < successes), "n_tasks": 1,
-             "blocked_views": "", "perturbation": "", "wall_s": 1.0, "reset_s": 0.1, "render_s": 0.4, "sim_s": 0.2,
-             "policy_s": 0.3, "eval": ev} for i in range(n)]
+             "blocked_views": "", "perturbation": "push cup 3.0cm" if condition == "perturbed" else "",
+             "wall_s": 1.0, "reset_s": 0.1, "render_s": 0.4, "sim_s": 0.2, "policy_s": 0.3, "eval": ev}
+            for i in range(n)]
 
 
 def activity_episodes(ev, activity, completed, level="L1"):
