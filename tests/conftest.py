@@ -11,13 +11,10 @@ os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
 REPO = Path(__file__).resolve().parents[1]
-REFERENCE = REPO.parent / "shared" / "reference"
+REFERENCE = REPO / "reference"  # the paper's facts, inside the repository (reference/README.md)
 
 
 @pytest.fixture(scope="session")
 def released_sentences() -> set[str]:
-    path = REFERENCE / "released_text_embeddings.json"
-    if not path.exists():
-        pytest.skip(f"reference file {path} is absent")
-    data = json.loads(path.read_text())
+    data = json.loads((REFERENCE / "released_text_embeddings.json").read_text())
     return {(d["text"] if isinstance(d, dict) else d).strip() for d in data["instructions"]}

@@ -3,22 +3,18 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from roboagent_study.data import language
 from roboagent_study.data.language import InstructionEncoder
-
-GOLDEN = (Path(__file__).parents[2] / "../shared/reference/released_text_embeddings.json").resolve()
+from roboagent_study.reference import released_embeddings
 
 
 @pytest.fixture(scope="module")
 def golden():
-    if not GOLDEN.is_file():
-        pytest.skip(f"golden embeddings not found at {GOLDEN} (the shared reference folder is absent)")
-    return json.loads(GOLDEN.read_text())
+    return released_embeddings()  # the repository's reference/ folder: never absent, never skipped
 
 
 def test_reproduces_released_embeddings(golden):
