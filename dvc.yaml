@@ -10,9 +10,12 @@ stages:
   collect:
     cmd: roboagent-study collect
     deps:
+      - src/roboagent_study/__init__.py
+      - src/roboagent_study/constants.py
+      - src/roboagent_study/params.py
       - src/roboagent_study/sim
       - src/roboagent_study/experts
-      - src/roboagent_study/data/collect.py
+      - src/roboagent_study/data
     params:
       - scale
       - seed
@@ -27,7 +30,15 @@ stages:
     deps:
       - data/roboset_sim
       - notebooks/01_dataset.py
-      - src/roboagent_study/data/report.py
+      - reference
+      - src/roboagent_study/__init__.py
+      - src/roboagent_study/constants.py
+      - src/roboagent_study/params.py
+      - src/roboagent_study/notebooks.py
+      - src/roboagent_study/reference.py
+      - src/roboagent_study/sim
+      - src/roboagent_study/data
+      - src/roboagent_study/analysis/__init__.py
       - src/roboagent_study/analysis/dataset_figs.py
     params:
       - scale
@@ -42,7 +53,15 @@ stages:
     deps:
       - data/roboset_sim
       - notebooks/02_augmentation.py
+      - src/roboagent_study/__init__.py
+      - src/roboagent_study/constants.py
+      - src/roboagent_study/params.py
+      - src/roboagent_study/notebooks.py
+      - src/roboagent_study/sim
+      - src/roboagent_study/experts
+      - src/roboagent_study/data
       - src/roboagent_study/augment
+      - src/roboagent_study/analysis/__init__.py
       - src/roboagent_study/analysis/augmentation_figs.py
     params:
       - scale
@@ -71,9 +90,12 @@ stages:
   collect_plasticity:           # the held-out new task's demonstrations (plasticity)
     cmd: roboagent-study collect --section plasticity.collect
     deps:
+      - src/roboagent_study/__init__.py
+      - src/roboagent_study/constants.py
+      - src/roboagent_study/params.py
       - src/roboagent_study/sim
       - src/roboagent_study/experts
-      - src/roboagent_study/data/collect.py
+      - src/roboagent_study/data
     params:
       - scale
       - seed
@@ -91,6 +113,11 @@ stages:
       --section plasticity.augment --no-progress
     deps:
       - data/plasticity
+      - src/roboagent_study/__init__.py
+      - src/roboagent_study/constants.py
+      - src/roboagent_study/params.py
+      - src/roboagent_study/sim
+      - src/roboagent_study/data
       - src/roboagent_study/augment
     params:
       - scale
@@ -111,7 +138,10 @@ stages:
       deps:
         - data/roboset_sim
         - data/augmented
-        - src/roboagent_study/data/dataset.py
+        - src/roboagent_study/__init__.py
+        - src/roboagent_study/constants.py
+        - src/roboagent_study/params.py
+        - src/roboagent_study/data
         - src/roboagent_study/policies
         - src/roboagent_study/training
       params:
@@ -128,6 +158,7 @@ stages:
         - profiles.smoke.runs
         - profiles.paper.policies
         - profiles.paper.trainer
+        - profiles.paper.runs
       outs:
         - runs/${key}
         - results/training/${key}_metrics.csv:
@@ -142,7 +173,10 @@ stages:
       deps:
         - data/plasticity
         - data/plasticity_aug
-        - src/roboagent_study/data/dataset.py
+        - src/roboagent_study/__init__.py
+        - src/roboagent_study/constants.py
+        - src/roboagent_study/params.py
+        - src/roboagent_study/data
         - src/roboagent_study/policies
         - src/roboagent_study/training
       params:
@@ -156,6 +190,7 @@ stages:
         - profiles.smoke.training_data
         - profiles.paper.policies
         - profiles.paper.trainer
+        - profiles.paper.plasticity_runs
       outs:
         - runs/${key}
         - results/training/${key}_metrics.csv:
@@ -173,7 +208,10 @@ stages:
         - data/augmented
         - data/plasticity
         - data/plasticity_aug
-        - src/roboagent_study/data/dataset.py
+        - src/roboagent_study/__init__.py
+        - src/roboagent_study/constants.py
+        - src/roboagent_study/params.py
+        - src/roboagent_study/data
         - src/roboagent_study/policies
         - src/roboagent_study/training
       params:
@@ -190,6 +228,8 @@ stages:
         - profiles.smoke.runs
         - profiles.paper.policies
         - profiles.paper.trainer
+        - profiles.paper.runs
+        - profiles.paper.finetune_runs
       outs:
         - runs/${key}
         - results/training/${key}_metrics.csv:
@@ -201,8 +241,15 @@ stages:
       cmd: roboagent-study evaluate --from-params ${key} --no-resume --quiet
       deps:
         - runs/${item.run}
-        - src/roboagent_study/evaluation
+        - src/roboagent_study/__init__.py
+        - src/roboagent_study/constants.py
+        - src/roboagent_study/params.py
         - src/roboagent_study/sim
+        - src/roboagent_study/experts
+        - src/roboagent_study/data
+        - src/roboagent_study/policies
+        - src/roboagent_study/training
+        - src/roboagent_study/evaluation
       params:
         - scale
         - evals.${key}
@@ -229,7 +276,10 @@ stages:
       cmd: roboagent-study search --from-params ${key} --run-root runs/search_${key} --out results/search
       deps:
         - data/roboset_sim
-        - src/roboagent_study/data/dataset.py
+        - src/roboagent_study/__init__.py
+        - src/roboagent_study/constants.py
+        - src/roboagent_study/params.py
+        - src/roboagent_study/data
         - src/roboagent_study/policies
         - src/roboagent_study/training
       params:
@@ -245,8 +295,10 @@ stages:
         - profiles.smoke.trainer
         - profiles.smoke.training_data
         - profiles.smoke.task_sets
+        - profiles.smoke.runs
         - profiles.paper.policies
         - profiles.paper.trainer
+        - profiles.paper.runs
       outs:
         - runs/search_${key}
         - results/search/${key}.csv:
@@ -262,13 +314,48 @@ stages:
       - results/search
       - results/augmentation/metrics.json
       - results/dataset
+      - data/roboset_sim/collect_summary.json       # the stage-time table reads the collections' logs
+      - data/plasticity/collect_summary.json
+      - data/plasticity_aug/augment_log.json
       - notebooks/05_report.py
+      - reference
+      - src/roboagent_study/__init__.py
+      - src/roboagent_study/constants.py
+      - src/roboagent_study/params.py
+      - src/roboagent_study/notebooks.py
+      - src/roboagent_study/reference.py
+      - src/roboagent_study/sim
+      - src/roboagent_study/data
+      - src/roboagent_study/policies
+      - src/roboagent_study/training
+      - src/roboagent_study/evaluation
       - src/roboagent_study/analysis
     params:
       - scale
       - report
       - policies
       - trainer
+      - runs                  # the hyper-parameter table resolves the runs' configs
+      - training_data
+      - task_sets
+      - collect.out
+      - augment.results
+      - plasticity
+      - profiles.smoke.report
+      - profiles.smoke.policies
+      - profiles.smoke.trainer
+      - profiles.smoke.runs
+      - profiles.smoke.training_data
+      - profiles.smoke.task_sets
+      - profiles.smoke.augment
+      - profiles.smoke.collect
+      - profiles.smoke.plasticity
+      - profiles.paper.report
+      - profiles.paper.policies
+      - profiles.paper.trainer
+      - profiles.paper.runs
+      - profiles.paper.augment
+      - profiles.paper.collect
     outs:
       - build/notebooks/05_report.ipynb
       - results/figures:

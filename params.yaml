@@ -342,7 +342,36 @@ profiles:
             dim_model: 512, n_heads: 8, dim_feedforward: 1024, n_layers: 6}
       bet: {image_hw: [240, 424], obs_history: 10, backbone_widths: [64, 128, 256, 512], backbone_blocks: [2, 2, 2, 2],
             dim_model: 512, n_heads: 8, dim_feedforward: 1024, n_layers: 6}
-    trainer: {epochs: 2000, lr: 1.0e-5, time_budget_min: null, num_threads: null, device: auto}
+    # the release's optimiser: AdamW at a constant rate, no warm-up; validation on the whole split
+    trainer: {epochs: 2000, batch_size: 8, lr: 1.0e-5, lr_schedule: constant, warmup_steps: 0, val_max_samples: null,
+              time_budget_min: null, num_threads: null, device: auto}
+    # Every run gets the paper's recipe: 2000 epochs, no time budget, the batch size and learning rate
+    # of the paper's tables (the runs' CPU budgets, learning rates and warm-ups above are undone).
+    # MT-ACT's table (lr 1e-5, batch 8) for MT-ACT, its ablations, single-task ACT and, as the paper
+    # states no recipe of theirs, VIL and CACTI; RT-1's table (lr 1e-4, batch 64) for RT-1 and for BeT,
+    # which the paper searched over the same grid.
+    runs:
+      mt_act: {trainer: &paper_act {time_budget_min: null, lr: 1.0e-5, batch_size: 8, warmup_steps: 0}}
+      mt_act_noaug: {trainer: *paper_act}
+      vil: {trainer: *paper_act}
+      cacti: {trainer: *paper_act}
+      rt1: {trainer: &paper_rt1 {time_budget_min: null, lr: 1.0e-4, batch_size: 64, warmup_steps: 0}}
+      bet: {trainer: *paper_rt1}
+      abl_base: {trainer: *paper_act}
+      abl_film_off: {trainer: *paper_act}
+      abl_chunk10: {trainer: *paper_act}
+      abl_chunk40: {trainer: *paper_act}
+      abl_aug0: {trainer: *paper_act}
+      abl_aug1: {trainer: *paper_act}
+      sta_flap_open_oven: {trainer: *paper_act}
+      sta_pick_bowl_table: {trainer: *paper_act}
+      sta_slide_in_bowl: {trainer: *paper_act}
+      sta_flap_close_oven: {trainer: *paper_act}
+      heat_soup_multi: {trainer: *paper_act}
+    plasticity_runs:
+      sta_place_toast_oven: {trainer: *paper_act}
+    finetune_runs:
+      mt_act_plastic: {trainer: *paper_act}
     collect:
       demos_per_task: 200     # RoboSet(MT-ACT): 7,500 trajectories over 38 tasks
       image_size: [240, 424]

@@ -2,7 +2,9 @@
 
 The top-level sections hold the default (CPU) study; ``profiles.<scale>`` overrides sizes for the
 other scales. Every stage reads ``load_params()``, which merges the active profile over the base
-sections, so ``dvc exp run -S scale=smoke`` or ``-S mt_act.chunk_size=40`` work unchanged.
+sections, so ``dvc exp run -S scale=smoke`` or ``-S policies.mt_act.chunk_size=40`` work unchanged.
+``$ROBOAGENT_SCALE`` picks the scale of a command run by hand; a DVC stage refuses it when it
+differs from params.yaml's (DVC would record one scale and the stage run another).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import yaml
 
 SCALES = ("smoke", "default", "paper")
 PARAMS_FILE = "params.yaml"
+SCALE_ENV = "ROBOAGENT_SCALE"
 
 
 def deep_merge(base: dict, override: dict) -> dict:
@@ -37,11 +40,24 @@ def find_params_file(start: str | os.PathLike | None = None) -> Path:
     raise FileNotFoundError(f"no {PARAMS_FILE} in {here} or any folder above it")
 
 
+def _env_scale(recorded: str, path: Path) -> str | None:
+    """``$ROBOAGENT_SCALE``, for commands run by hand. DVC sees only params.yaml, so inside a DVC
+    stage (``$DVC_STAGE`` set) a scale other than the recorded one is refused, not used."""
+    env = os.environ.get(SCALE_ENV) or None
+    stage = os.environ.get("DVC_STAGE")
+    if env and stage and env != recorded:
+        raise ValueError(f"${SCALE_ENV}={env!r}, but {path} records scale {recorded!r} and DVC stage {stage!r} "
+                         f"tracks only params.yaml; unset {SCALE_ENV}, or run `dvc exp run -S scale={env}`")
+    return env
+
+
 def load_params(path: str | os.PathLike | None = None, scale: str | None = None) -> dict[str, Any]:
-    """The effective parameters: base sections with ``profiles[scale]`` merged over them."""
+    """The effective parameters: base sections with ``profiles[scale]`` merged over them.
+
+    ``scale``: explicit, else ``$ROBOAGENT_SCALE`` (see :func:`_env_scale`), else params.yaml's."""
     path = Path(path) if path else find_params_file()
     raw = yaml.safe_load(Path(path).read_text()) or {}
-    scale = scale or os.environ.get("ROBOAGENT_SCALE") or raw.get("scale", "default")
+    scale = scale or _env_scale(raw.get("scale", "default"), path) or raw.get("scale", "default")
     if scale not in SCALES:
         raise ValueError(f"unknown scale {scale!r} in {path}; valid scales: {SCALES}")
     profiles = raw.pop("profiles", {}) or {}

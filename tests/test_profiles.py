@@ -1,0 +1,72 @@
+"""Every run resolves under every scale, the `paper` scale is the paper's recipe for all of them,
+and $ROBOAGENT_SCALE cannot make a DVC stage run a scale params.yaml does not record."""
+
+from pathlib import Path
+
+import pytest
+
+from roboagent_study.params import SCALES, load_params
+from roboagent_study.policies.registry import make_config
+from roboagent_study.reference import paper_numbers
+from roboagent_study.training.train import RUN_SECTIONS, config_from_params
+from roboagent_study.training.trainer import TrainerConfig
+
+PARAMS = Path(__file__).resolve().parents[1] / "params.yaml"
+#: Which of the paper's hyper-parameter tables each policy trains with. The paper states MT-ACT's
+#: and RT-1's; BeT was searched over RT-1's grid, VIL and CACTI take MT-ACT's (params.yaml says why).
+RECIPE = {"mt_act": "mt_act", "single_task_act": "mt_act", "vil": "mt_act", "cacti": "mt_act",
+          "rt1": "rt1", "bet": "rt1"}
+
+
+def _runs(params):
+    return [run for section in RUN_SECTIONS for run in (params.get(section) or {})]
+
+
+@pytest.mark.parametrize("scale", SCALES)
+def test_every_run_resolves_to_valid_configs(scale, monkeypatch):
+    monkeypatch.delenv("ROBOAGENT_SCALE", raising=False)
+    params = load_params(PARAMS, scale)
+    runs = _runs(params)
+    assert len(runs) >= 15
+    for run in runs:
+        config = config_from_params(params, run)
+        TrainerConfig.from_dict(config["trainer"])
+        make_config(config["policy"]["name"], config["policy"]["params"])
+
+
+def test_paper_scale_trains_every_run_with_the_papers_recipe(monkeypatch):
+    monkeypatch.delenv("ROBOAGENT_SCALE", raising=False)
+    paper = paper_numbers()["hyperparameters"]
+    params = load_params(PARAMS, "paper")
+    wrong = {}
+    for run in _runs(params):
+        config = config_from_params(params, run)
+        policy = config["policy"]["name"]
+        table = paper[RECIPE[policy]]
+        t = TrainerConfig.from_dict(config["trainer"])
+        got = {"epochs": t.epochs, "max_steps": t.max_steps, "time_budget_min": t.time_budget_min,
+               "batch_size": t.batch_size, "lr": t.lr}
+        want = {"epochs": paper["mt_act"]["epochs"], "max_steps": None, "time_budget_min": None,
+                "batch_size": table["batch_size"], "lr": table["learning_rate"]}
+        if got != want:
+            wrong[run] = {k: (got[k], want[k]) for k in got if got[k] != want[k]}
+    assert not wrong, f"runs not on the paper's recipe under scale=paper ((got, paper)): {wrong}"
+
+
+def test_default_scale_keeps_the_cpu_budgets(monkeypatch):
+    """The paper profile overrides the runs only at its own scale."""
+    monkeypatch.delenv("ROBOAGENT_SCALE", raising=False)
+    params = load_params(PARAMS, "default")
+    assert config_from_params(params, "abl_base")["trainer"]["time_budget_min"] == 2
+    assert config_from_params(params, "vil")["trainer"]["lr"] == 3.0e-4
+
+
+def test_scale_variable_is_refused_inside_a_dvc_stage(monkeypatch):
+    monkeypatch.setenv("ROBOAGENT_SCALE", "smoke")
+    assert load_params(PARAMS)["scale"] == "smoke"  # by hand: the variable picks the scale
+    monkeypatch.setenv("DVC_STAGE", "train@mt_act")
+    with pytest.raises(ValueError, match=r"ROBOAGENT_SCALE='smoke'.*records scale 'default'.*train@mt_act"):
+        load_params(PARAMS)
+    assert load_params(PARAMS, "smoke")["scale"] == "smoke"  # an explicit --scale is in the stage's cmd
+    monkeypatch.setenv("ROBOAGENT_SCALE", "default")  # the recorded scale: nothing is hidden
+    assert load_params(PARAMS)["scale"] == "default"
