@@ -1,4 +1,5 @@
-# `make repro` runs the study, `make test` runs the tests; both set up .venv first.
+# `make repro` runs the study, `make test` runs the tests (all of them; `make test-fast` leaves out
+# the slow ones), `make lab` opens the notebooks in JupyterLab; each sets up .venv first.
 PY ?= python3.11
 VENV := .venv
 STAMP := $(VENV)/.installed
@@ -7,7 +8,7 @@ export PYOPENGL_PLATFORM ?= egl
 export HF_HUB_OFFLINE = 1
 export TOKENIZERS_PARALLELISM = false
 
-.PHONY: setup test repro clean-venv
+.PHONY: setup test test-fast repro lab clean-venv
 
 $(STAMP): pyproject.toml
 	test -d $(VENV) || $(PY) -m venv $(VENV)
@@ -20,8 +21,15 @@ setup: $(STAMP)
 test: $(STAMP)
 	$(VENV)/bin/python -m pytest -q $(PYTEST_ARGS)
 
+test-fast: $(STAMP)
+	$(VENV)/bin/python -m pytest -q -m "not slow" $(PYTEST_ARGS)
+
 repro: $(STAMP)
 	. $(VENV)/bin/activate && dvc repro $(DVC_ARGS)
+
+# notebooks/*.py open as notebooks; kernels start at the repo root; executed copies: build/notebooks/
+lab: $(STAMP)
+	$(VENV)/bin/jupyter lab --config=notebooks/lab/jupyter_lab_config.py $(LAB_ARGS)
 
 clean-venv:
 	rm -rf $(VENV)

@@ -364,3 +364,5 @@ stages:
           cache: false
       - results/REPORT.md:
           cache: false
+      - results/SUMMARY.md:       # the measured figures the README links to (analysis/summary.py)
+          cache: false

@@ -13,7 +13,7 @@ params_file = "params.yaml"
 # %%
 from pathlib import Path
 
-from roboagent_study.analysis import report, study, study_figs
+from roboagent_study.analysis import report, study, study_figs, summary
 from roboagent_study.analysis.dataset_figs import save_figure, save_table
 from roboagent_study.params import load_params
 from roboagent_study.reference import paper_numbers
@@ -71,3 +71,9 @@ sorted(figures)
 # %%
 text = report.render_report(tables, verdicts, config, params["scale"], figures)
 print(report.write_report(out / "REPORT.md", text))
+
+# %% [markdown]
+# ## SUMMARY.md: the measured figures (success, run times, speeds) the README links to
+
+# %%
+print(summary.write_summary(out, params))
