@@ -1,5 +1,6 @@
 """The DVC pipeline at the smoke scale, end to end, in a scratch copy of the repository."""
 
+import json
 import os
 import shutil
 import subprocess
@@ -56,11 +57,6 @@ def test_dataset_report_outputs(smoke_run):
     assert len(activities) == 28 and set(activities["activity"]) >= {"Heat Soup", "Cleaning Up"}
 
 
-def test_executed_notebook_is_a_pipeline_output(smoke_run):
-    assert (smoke_run / "build" / "notebooks" / "01_dataset.ipynb").exists()
-    assert not list((smoke_run / "notebooks").glob("*.ipynb")), "notebook sources stay jupytext scripts"
-
-
 def _params(root):
     import yaml
 
@@ -102,20 +98,6 @@ def test_augmentation_outputs(smoke_run):
     assert list((smoke_run / "data" / "plasticity_aug").rglob("*.h5"))
 
 
-def test_report_lists_every_claim_and_figures_are_images(smoke_run):
-    from roboagent_study.reference import paper_numbers
-
-    report = (smoke_run / "results" / "REPORT.md").read_text()
-    for claim in paper_numbers()["claims"]:
-        assert claim["id"] in report, claim["id"]
-    figures = sorted((smoke_run / "results" / "figures").glob("*.png"))
-    assert len(figures) >= 8
-    for f in figures:
-        with Image.open(f) as im:
-            im.verify()
-    assert list((smoke_run / "results" / "tables").glob("*.csv"))
-
-
 def test_searches_record_their_choice_and_the_report_shows_it(smoke_run):
     import json
 
@@ -127,3 +109,118 @@ def test_searches_record_their_choice_and_the_report_shows_it(smoke_run):
         assert summary["best_val_loss"] == rows["val_loss"].min()
     report = (smoke_run / "results" / "REPORT.md").read_text()
     assert "### Hyper-parameter searches" in report and "budget of 10 min" in report
+
+
+# ---------------------------------------------------------------------------------------
+# Content checks (DVC already guarantees that declared outputs exist): the rows, verdicts and
+# figures the smoke evaluations should produce.
+pytestmark = pytest.mark.slow  # the whole pipeline: 6-15 minutes
+
+
+def _smoke_params(root):
+    from roboagent_study.params import load_params
+
+    return load_params(root / "params.yaml")  # the smoke profile merged in
+
+
+def _tables(root) -> dict:
+    return {p.stem: pd.read_csv(p) for p in (root / "results" / "tables").glob("*.csv")}
+
+
+def _task_episodes(params, name) -> int:
+    """Task episodes per level of the smoke eval ``name``: its tasks x its episodes."""
+    spec = params["evals"][name]
+    tasks = spec.get("tasks", params["evaluation"]["tasks"])
+    return len(tasks) * spec.get("episodes", params["evaluation"]["episodes"])
+
+
+def test_executed_notebooks_ran_every_cell(smoke_run):
+    for name in ("01_dataset", "02_augmentation", "05_report"):
+        nb = json.loads((smoke_run / "build" / "notebooks" / f"{name}.ipynb").read_text())
+        code = [c for c in nb["cells"] if c["cell_type"] == "code"]
+        assert code and all(c.get("execution_count") for c in code), f"{name}: a cell did not run"
+        errors = [o for c in code for o in c.get("outputs", []) if o.get("output_type") == "error"]
+        assert not errors, f"{name}: {errors}"
+    assert not list((smoke_run / "notebooks").glob("*.ipynb")), "notebook sources stay jupytext scripts"
+
+
+def test_report_tables_hold_the_smoke_evaluations(smoke_run):
+    params, t = _smoke_params(smoke_run), _tables(smoke_run)
+    report = params["report"]
+    inventory = t["evaluations"].set_index("eval")
+    used = [*report["main"], report["robustness"], report["activities"], *report["heat_soup"]["single_task"]]
+    missing = [ev for ev in used if not (inventory.loc[ev, "found"] and inventory.loc[ev, "episodes"] > 0)]
+    assert not missing, f"evals the report uses but did not find: {missing}"
+    main = t["main_by_level"]
+    l1 = main[main["level"] == "L1"].set_index("eval")
+    assert set(report["main"]) <= set(l1.index)
+    for ev in report["main"]:  # one row per method at L1, holding every smoke episode
+        assert l1.loc[ev, "n"] == _task_episodes(params, ev), ev
+    assert set(main["level"]) <= {"L1", "L2", "L3", "L4"}
+    ablations = t["ablations"]
+    for name, variants in report["ablations"].items():
+        got = set(ablations.loc[ablations["ablation"] == name, "variant"].astype(str))
+        assert got == {str(v) for v in variants}, (name, got)
+    robust = t["robustness"]
+    assert {"none", "blocked_1", "blocked_2", "blocked_3", "perturbed"} <= set(robust["condition"])
+    assert (robust.loc[robust["condition"] == "none", "n"] > 0).all()
+    assert len(t["whole_activities"]) >= 6  # the six activities played end to end
+    run_times = t["run_times"]
+    assert {"collect", "augment", "train", "evaluate", "total"} <= set(run_times["stage"])
+    assert run_times.loc[run_times["stage"] == "total", "seconds"].iloc[0] > 0
+
+
+def test_claims_with_smoke_evaluations_are_judged(smoke_run):
+    """At the smoke scale every eval runs at L1 only: the claims about L1, ablations, robustness,
+    Heat Soup, plasticity and the per-task table have their evaluations and get a verdict."""
+    from roboagent_study.analysis.report import NOT_EVALUATED, VERDICTS
+    from roboagent_study.reference import paper_numbers
+
+    claims = _tables(smoke_run)["claims"].set_index("claim")
+    assert set(claims.index) == {c["id"] for c in paper_numbers()["claims"]}
+    assert set(claims["verdict"]) <= set(VERDICTS)
+    judged = {"l1_ranking", "film", "chunk_size", "robustness", "single_vs_multi", "universal_table"}
+    unjudged = sorted(c for c in judged if claims.loc[c, "verdict"] == NOT_EVALUATED)
+    assert not unjudged, f"claims whose evaluations exist but read '{NOT_EVALUATED}': {unjudged}"
+    report = (smoke_run / "results" / "REPORT.md").read_text()
+    for c in judged:
+        assert claims.loc[c, "verdict"] in report
+
+
+def test_figures_have_their_axes_and_data(smoke_run):
+    """Each figure, drawn from the smoke run's tables, has the panels its table calls for, and
+    every panel shows data (bars, lines or points), not an empty frame or a 'not evaluated' note."""
+    from roboagent_study.analysis import study, study_figs
+
+    params = _smoke_params(smoke_run)
+    config = study.ReportConfig.from_dict(params["report"])
+    from roboagent_study.reference import paper_numbers
+
+    tables = study.study_tables(study.load_rows(smoke_run / "results" / "evaluation"), config, paper_numbers())
+    tables["run_times"] = _tables(smoke_run)["run_times"]
+    activities = tables["activity_by_level"]["activity"].nunique()
+    expected = {"l1_comparison": 1, "levels_l1_l3": 1, "ablations": len(params["report"]["ablations"]),
+                "robustness": 1, "heat_soup_single_vs_multi": 1, "activities_by_level": activities,
+                "whole_activities": 1, "run_times": 1, "training_time": 1}
+    for name, want in expected.items():
+        fig_fn, table = study_figs.FIGURES[name]
+        fig = fig_fn(tables[table])
+        drawn = [ax for ax in fig.axes if ax.axison and (ax.patches or ax.lines or ax.collections)]
+        assert len(drawn) == want, f"figure {name}: {len(drawn)} panels with data, expected {want}"
+        assert (smoke_run / "results" / "figures" / f"{name}.png").stat().st_size > 5000, name
+        with Image.open(smoke_run / "results" / "figures" / f"{name}.png") as im:
+            im.verify()
+
+
+def test_summary_lists_every_evaluation_and_run(smoke_run):
+    params = _smoke_params(smoke_run)
+    text = (smoke_run / "results" / "SUMMARY.md").read_text()
+    assert "scale `smoke`" in text
+    lines = [" ".join(line.split()) for line in text.splitlines()]
+    for name, spec in params["evals"].items():
+        if spec.get("activities"):
+            continue  # whole activities: their own table
+        assert any(line.startswith(f"| {name} | {spec['run']} | L1 |") for line in lines), name
+    for run in [*params["runs"], *params["plasticity_runs"], *params["finetune_runs"]]:
+        assert any(line.startswith(f"| {run} | ") and "| 6 |" in line for line in lines), run  # max_steps 6
+    assert "no result file" not in text.split("## Demonstrations")[1].split("##")[0]
