@@ -171,15 +171,17 @@ def test_report_tables_hold_the_smoke_evaluations(smoke_run):
 
 
 def test_claims_with_smoke_evaluations_are_judged(smoke_run):
-    """At the smoke scale every eval runs at L1 only: the claims about L1, ablations, robustness,
-    Heat Soup, plasticity and the per-task table have their evaluations and get a verdict."""
+    """The smoke evals cover L1 for the main methods, L1-L3 for the ablations and plasticity, the
+    robustness conditions and Heat Soup: the claims about them have their evaluations and get a
+    verdict (those needing L2-L4 of the main methods may read "not evaluated")."""
     from roboagent_study.analysis.report import NOT_EVALUATED, VERDICTS
     from roboagent_study.reference import paper_numbers
 
     claims = _tables(smoke_run)["claims"].set_index("claim")
     assert set(claims.index) == {c["id"] for c in paper_numbers()["claims"]}
     assert set(claims["verdict"]) <= set(VERDICTS)
-    judged = {"l1_ranking", "film", "chunk_size", "robustness", "single_vs_multi", "universal_table"}
+    judged = {"l1_ranking", "film", "chunk_size", "aug_count", "robustness", "plasticity", "single_vs_multi",
+              "universal_table"}
     unjudged = sorted(c for c in judged if claims.loc[c, "verdict"] == NOT_EVALUATED)
     assert not unjudged, f"claims whose evaluations exist but read '{NOT_EVALUATED}': {unjudged}"
     report = (smoke_run / "results" / "REPORT.md").read_text()
@@ -213,7 +215,7 @@ def test_figures_have_their_axes_and_data(smoke_run):
 
 
 def test_summary_lists_every_evaluation_and_run(smoke_run):
-    params = _smoke_params(smoke_run)
+    params = _params(smoke_run)  # the stages DVC ran (a profile may name evals that are off)
     text = (smoke_run / "results" / "SUMMARY.md").read_text()
     assert "scale `smoke`" in text
     lines = [" ".join(line.split()) for line in text.splitlines()]
