@@ -133,7 +133,7 @@ trainer:
   precision: auto             # bf16 autocast where the CPU has it natively (AVX-512 BF16 / AMX), else fp32
   channels_last: true         # NHWC convolutions (oneDNN's fast layout)
   grad_clip_norm: 10.0
-  time_budget_min: 16         # MT-ACT (and MT-ACT without augmentation) train 16 minutes each
+  time_budget_min: null       # a run of `budgets` stops at its group's budget (samples seen)
   num_threads: 2              # both cores: 1.55x the samples/s of one thread (nothing else runs during training)
   val_max_samples: 1000       # the validation pass on 1,000 evenly spaced samples (all 7k: ~1 min)
   eval_every_epochs: 1

@@ -57,7 +57,9 @@ def test_default_scale_keeps_the_cpu_budgets(monkeypatch):
     """The paper profile overrides the runs only at its own scale."""
     monkeypatch.delenv("ROBOAGENT_SCALE", raising=False)
     params = load_params(PARAMS, "default")
-    assert config_from_params(params, "abl_base")["trainer"]["time_budget_min"] == 2
+    abl = config_from_params(params, "abl_base")["trainer"]
+    samples = params["budgets"]["ablation"]["samples"]
+    assert abl["time_budget_min"] is None and abl["max_steps"] == -(-samples // abl["batch_size"])
     assert config_from_params(params, "vil")["trainer"]["lr"] == 3.0e-4
 
 

@@ -79,17 +79,17 @@ def test_audit_config_checks_its_input():
         AuditConfig(tasks=("fly_away",))
 
 
-def test_audit_command_writes_rows_table_and_markdown(tmp_path, capsys):
-    out, table, md = tmp_path / "audit", tmp_path / "tables" / "audit.csv", tmp_path / "audit.md"
+def test_audit_command_writes_rows_and_table(tmp_path, capsys):
+    out, table = tmp_path / "audit", tmp_path / "tables" / "audit.csv"
     argv = ["audit", "--levels", "L1", "--tasks", "slide_open_drawer", "--episodes", "1", "--image-size", *map(str, HW),
-            "--out", str(out), "--table", str(table), "--markdown", str(md), "--quiet", "--check"]
+            "--out", str(out), "--table", str(table), "--quiet", "--check"]
     assert main(argv) == 0
     t = pd.read_csv(table)
     assert len(t) == 1 and t.loc[0, "level"] == "L1"
     assert (t.loc[0, "hold_successes"], t.loc[0, "random_n"], t.loc[0, "expert_successes"]) == (0, 1, 1)
     for m in ("hold", "random", "expert"):
         assert (out / m / "episodes.csv").is_file()
-    assert any(ln.startswith("| slide_open_drawer") for ln in md.read_text().splitlines())
+    assert any(ln.startswith("| slide_open_drawer") for ln in audit_markdown(t).splitlines())
     assert main(argv) == 0  # resumes: nothing is rolled out again
     assert "0 to run" in capsys.readouterr().err
 

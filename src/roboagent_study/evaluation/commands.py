@@ -152,11 +152,6 @@ def _audit(args: argparse.Namespace) -> int:
     except RuntimeError as err:
         print(f"roboagent-study audit: error: {err}", file=sys.stderr)
         return 1
-    if args.markdown:
-        from ..analysis.protocol import audit_markdown
-
-        Path(args.markdown).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.markdown).write_text(audit_markdown(table))
     bad = failing(table)
     print(table.to_string(index=False, float_format=lambda v: f"{v:.2f}"))
     print(f"{len(table)} task-levels audited; {len(bad)} solved without the policy"
@@ -180,7 +175,6 @@ def add_audit_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--workers", type=int, default=1, help="rollout processes (0 = all cores)")
     parser.add_argument("--out", default=str(DEFAULT_AUDIT_OUT), help="folder of the rows (one per method)")
     parser.add_argument("--table", default=None, help="CSV of the per-task-and-level table (default <out>/audit.csv)")
-    parser.add_argument("--markdown", default=None, help="also write the table as Markdown to this file")
     parser.add_argument("--check", action="store_true",
                         help="exit 1 when hold succeeds on a task or random on 5%% or more of its episodes")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
