@@ -318,12 +318,33 @@ stages:
         - results/search/${key}.json:
             cache: false
 
+  audit:                        # does each task need the policy? (hold / random / expert stand-ins)
+    cmd: roboagent-study audit --from-params --quiet
+    deps:
+      - src/roboagent_study/__init__.py
+      - src/roboagent_study/constants.py
+      - src/roboagent_study/params.py
+      - src/roboagent_study/sim
+      - src/roboagent_study/experts
+      - src/roboagent_study/data
+      - src/roboagent_study/policies
+      - src/roboagent_study/training
+      - src/roboagent_study/evaluation
+    params:
+      - scale
+      - audit
+      - profiles.smoke.audit
+    outs:
+      - results/audit:
+          cache: false
+
   report:
     cmd: roboagent-study notebook 05_report
     deps:
       - results/evaluation
       - results/training
       - results/search
+      - results/audit
       - results/augmentation/metrics.json
       - results/dataset
       - data/roboset_sim/collect_summary.json       # the stage-time table reads the collections' logs
@@ -337,8 +358,10 @@ stages:
       - src/roboagent_study/notebooks.py
       - src/roboagent_study/reference.py
       - src/roboagent_study/sim
+      - src/roboagent_study/experts
       - src/roboagent_study/data
       - src/roboagent_study/policies
+      - src/roboagent_study/augment
       - src/roboagent_study/training
       - src/roboagent_study/evaluation
       - src/roboagent_study/analysis
@@ -351,7 +374,9 @@ stages:
       - training_data
       - task_sets
       - collect.out
-      - augment.results
+      - augment
+      - audit.out
+      - profiles.smoke.audit
       - plasticity
       - profiles.smoke.report
       - profiles.smoke.policies

@@ -285,6 +285,16 @@ evals:
   # the 38 original tasks after fine-tuning, on mt_act's L1 episodes (~6 min)
   plastic_original: {run: mt_act_plastic, levels: [L1], videos_per_level: 0}
 
+# The task audit (DVC stage audit, evaluation/audit.py): the hold, random and expert stand-ins on
+# every task at every level it is valid for. A task the hold stand-in solves, or the random one on
+# 5% of its episodes or more, does not need the policy; the expert shows it can be done. The
+# stand-ins do not look at the images: small ones render fast.
+audit:
+  out: results/audit
+  episodes: {hold: 1, random: 4, expert: 1}
+  image_size: [24, 32]
+  workers: 0                # 0 = all cores
+
 # The figures, tables and REPORT.md (notebooks/05_report.py): which evaluation plays which role.
 report:
   out: results
@@ -327,6 +337,7 @@ profiles:
     runs:
       mt_act: {trainer: {snapshot_minutes: [1.0e-6, 2.0e-6]}}   # due at once: the snapshot evals run too
     report: {time_budget_min: 10}
+    audit: {tasks: [slide_open_drawer_l2r, pick_butter_drawer, flap_open_oven], levels: [L1], horizon: 8}
     searches:                 # two points each: the smoke run checks the plumbing
       rt1: {grid: {policy.n_bins: [16, 32]}, trainer: {max_steps: 2}}
       bet: {grid: {policy.n_clusters: [4, 8]}, trainer: {max_steps: 2}}

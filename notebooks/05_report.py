@@ -13,7 +13,11 @@ params_file = "params.yaml"
 # %%
 from pathlib import Path
 
-from roboagent_study.analysis import claims, report, study, study_figs, summary
+import pandas as pd
+
+from roboagent_study.analysis import claims, protocol, report, study, study_figs, summary
+from roboagent_study.augment.commands import PIPELINE_KEYS
+from roboagent_study.augment.config import AugmentConfig
 from roboagent_study.analysis.dataset_figs import save_figure, save_table
 from roboagent_study.params import load_params
 from roboagent_study.reference import paper_numbers
@@ -68,10 +72,22 @@ for name, table in tables.items():
 sorted(figures)
 
 # %% [markdown]
+# ## What the tasks and levels measure: held-out looks and the task audit
+
+# %%
+augment_config = AugmentConfig.from_dict({k: v for k, v in params["augment"].items()
+                                          if k not in PIPELINE_KEYS})
+sections = [protocol.held_out_markdown(augment_config.prompts, augment_config.object_prompts)]
+audit_csv = Path(params["audit"]["out"]) / "audit.csv"
+if audit_csv.is_file():
+    sections.append(protocol.audit_markdown(pd.read_csv(audit_csv)))
+print("\n".join(sections))
+
+# %% [markdown]
 # ## REPORT.md
 
 # %%
-text = report.render_report(tables, verdicts, config, params["scale"], figures)
+text = report.render_report(tables, verdicts, config, params["scale"], figures, protocol=sections)
 print(report.write_report(out / "REPORT.md", text))
 
 # %% [markdown]

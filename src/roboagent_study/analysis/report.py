@@ -278,9 +278,11 @@ def _budget_section(table: pd.DataFrame | None) -> list[str]:
 
 def render_report(tables: Mapping[str, pd.DataFrame], verdicts: Sequence[Verdict], cfg: ReportConfig, scale: str,
                   figures: Mapping[str, str] | None = None, generated: str | None = None,
-                  package_versions: Mapping[str, str] | None = None) -> str:
+                  package_versions: Mapping[str, str] | None = None, protocol: Sequence[str] = ()) -> str:
     """REPORT.md's text. ``tables``: ``study.study_tables`` plus, where available,
-    ``hyperparameters`` and ``run_times``; ``figures``: name -> path relative to the report."""
+    ``hyperparameters`` and ``run_times``; ``figures``: name -> path relative to the report;
+    ``protocol``: Markdown sections on what the tasks and levels measure (``analysis.protocol``),
+    placed before the claims."""
     generated = generated or datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     vers = dict(package_versions or versions())
     counts = pd.Series([v.verdict for v in verdicts]).value_counts() if verdicts else pd.Series(dtype=int)
@@ -290,7 +292,7 @@ def render_report(tables: Mapping[str, pd.DataFrame], verdicts: Sequence[Verdict
          "success rate is written `rate [95% Wilson interval] (successes/episodes)`. Claims: "
          + ", ".join(f"{counts.get(v, 0)} {v}" for v in VERDICTS) + ".", "",
          "## How claims are judged", "", *[f"- {r}" for r in GENERAL_RULES], "",
-         "## Evaluations", "", _md(tables.get("evaluations")),
+         "## Evaluations", "", _md(tables.get("evaluations")), *protocol,
          "## Claims", "", _md(pd.DataFrame([{"claim": v.claim, "verdict": f"**{v.verdict}**", "paper": v.text}
                                             for v in verdicts]))]
     for v in verdicts:

@@ -138,14 +138,40 @@ def _evaluate(args: argparse.Namespace) -> int:
 DEFAULT_AUDIT_OUT = Path("results") / "audit"
 
 
+def _audit_from_params(args: argparse.Namespace) -> dict:
+    """The ``audit`` section of the params file (the DVC stage's settings), profile merged."""
+    from ..params import load_params
+
+    if not Path(args.params).is_file():
+        raise FileNotFoundError(f"--from-params needs a params file; none at {args.params}")
+    section = dict(load_params(args.params).get("audit") or {})
+    if not section:
+        raise ValueError(f"{args.params} has no `audit` section")
+    known = {"out", "table", "methods", "levels", "tasks", "episodes", "image_size", "horizon", "workers"}
+    bad = sorted(set(section) - known)
+    if bad:
+        raise ValueError(f"unknown key(s) {bad} in {args.params}'s audit section; valid: {sorted(known)}")
+    return section
+
+
 def _audit(args: argparse.Namespace) -> int:
     from .audit import DEFAULT_EPISODES, AuditConfig, failing, run_audit
 
-    episodes = {m: getattr(args, f"{m}_episodes") or args.episodes or n for m, n in DEFAULT_EPISODES.items()}
-    kw = {"levels": args.levels} if args.levels else {}
-    config = AuditConfig(methods=tuple(args.methods), episodes=episodes, tasks=args.tasks,
-                         image_size=tuple(args.image_size), horizon=args.horizon, workers=args.workers, **kw)
-    out = Path(args.out)
+    spec = _audit_from_params(args) if args.from_params else {}
+    episodes = spec.get("episodes") or {}
+    if not isinstance(episodes, dict):
+        episodes = {m: episodes for m in DEFAULT_EPISODES}
+    episodes = {m: getattr(args, f"{m}_episodes") or args.episodes or episodes.get(m, n)
+                for m, n in DEFAULT_EPISODES.items()}
+    levels = args.levels or spec.get("levels")
+    kw = {"levels": levels} if levels else {}
+    config = AuditConfig(methods=tuple(args.methods or spec.get("methods") or DEFAULT_EPISODES),
+                         episodes=episodes, tasks=args.tasks or spec.get("tasks"),
+                         image_size=tuple(args.image_size or spec.get("image_size") or (24, 32)),
+                         horizon=args.horizon if args.horizon is not None else spec.get("horizon"),
+                         workers=args.workers if args.workers is not None else spec.get("workers", 1), **kw)
+    out = Path(args.out or spec.get("out") or DEFAULT_AUDIT_OUT)
+    args.table = args.table or spec.get("table")
     try:
         table = run_audit(config, out, table_path=args.table, progress=not args.quiet,
                           log=lambda m: print(m, file=sys.stderr))
@@ -160,8 +186,11 @@ def _audit(args: argparse.Namespace) -> int:
 
 
 def add_audit_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--methods", nargs="+", default=["hold", "random", "expert"],
-                        help="stand-ins to roll out: hold random expert")
+    parser.add_argument("--from-params", action="store_true",
+                        help="take the settings from the params file's `audit` section (options given win)")
+    parser.add_argument("--params", default="params.yaml", help="params file with an `audit` section")
+    parser.add_argument("--methods", nargs="+", default=None,
+                        help="stand-ins to roll out: hold random expert (default: all three)")
     parser.add_argument("--level", "--levels", dest="levels", nargs="+", default=None,
                         help="levels to audit (default: train L1 L2 L3 L4); each task at those it is valid for")
     parser.add_argument("--tasks", nargs="+", default=None, help="task names (default: every task)")
@@ -169,11 +198,11 @@ def add_audit_arguments(parser: argparse.ArgumentParser) -> None:
     for m, n in (("hold", 2), ("random", 10), ("expert", 5)):
         parser.add_argument(f"--{m}-episodes", type=int, default=None,
                             help=f"episodes per task and level of {m} (default {n}; overrides --episodes)")
-    parser.add_argument("--image-size", type=int, nargs=2, metavar=("H", "W"), default=(24, 32),
-                        help="camera image size (the stand-ins do not look: small is faster)")
+    parser.add_argument("--image-size", type=int, nargs=2, metavar=("H", "W"), default=None,
+                        help="camera image size (default 24 32: the stand-ins do not look, small is faster)")
     parser.add_argument("--horizon", type=int, default=None, help="steps per task (default: each task's own)")
-    parser.add_argument("--workers", type=int, default=1, help="rollout processes (0 = all cores)")
-    parser.add_argument("--out", default=str(DEFAULT_AUDIT_OUT), help="folder of the rows (one per method)")
+    parser.add_argument("--workers", type=int, default=None, help="rollout processes (0 = all cores; default 1)")
+    parser.add_argument("--out", default=None, help=f"folder of the rows, one per method (default {DEFAULT_AUDIT_OUT})")
     parser.add_argument("--table", default=None, help="CSV of the per-task-and-level table (default <out>/audit.csv)")
     parser.add_argument("--check", action="store_true",
                         help="exit 1 when hold succeeds on a task or random on 5%% or more of its episodes")
