@@ -337,7 +337,8 @@ profiles:
     runs:
       mt_act: {trainer: {snapshot_minutes: [1.0e-6, 2.0e-6]}}   # due at once: the snapshot evals run too
     report: {time_budget_min: 10}
-    audit: {tasks: [slide_open_drawer_l2r, pick_butter_drawer, flap_open_oven], levels: [L1], horizon: 8}
+    audit: {tasks: [slide_open_drawer_l2r, pick_butter_drawer, flap_open_oven], levels: [L1], horizon: 8,
+            episodes: {random: 1}}
     searches:                 # two points each: the smoke run checks the plumbing
       rt1: {grid: {policy.n_bins: [16, 32]}, trainer: {max_steps: 2}}
       bet: {grid: {policy.n_clusters: [4, 8]}, trainer: {max_steps: 2}}
