@@ -7,7 +7,8 @@ import pytest
 from roboagent_study.sim.ik import ArmIK, top_down_quat
 from roboagent_study.sim.levels import sample_episode
 from roboagent_study.sim.robot import HOME_QPOS
-from roboagent_study.sim.tasks import fingertips_clear, get_task
+from roboagent_study.sim.geometry import fingertips_clear
+from roboagent_study.sim.tasks import get_task
 from roboagent_study.sim.world import KitchenWorld
 
 

@@ -12,7 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..sim.levels import check_level, sample_episode
-from ..sim.tasks import ACTIVITIES, TASKS, get_task, record_start
+from ..sim.starts import record_start
+from ..sim.tasks import ACTIVITIES, TASKS, get_task
 from ..sim.world import KitchenWorld
 from . import make_expert
 

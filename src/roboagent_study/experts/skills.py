@@ -11,8 +11,9 @@ from typing import Iterator
 import numpy as np
 
 from ..sim.kitchen import FINGERTIP_DEPTH, GRASPS, OVEN_HALF, WIPE_HALF
-from ..sim.tasks import (BOWL_IN_OVEN_X, OVEN_FRONT, free_table_spot, TOAST_IN_OVEN_X, inside_oven_xy, OVEN_TOP_Z, OVEN_TRAY_Z, Task, container_rim, drawer_exposed_spot,
-                         oven_frame, oven_point)
+from ..sim.geometry import (BOWL_IN_OVEN_X, OVEN_FRONT, OVEN_TOP_Z, OVEN_TRAY_Z, TOAST_IN_OVEN_X, container_rim,
+                            drawer_exposed_spot, free_table_spot, inside_oven_xy, oven_frame, oven_point)
+from ..sim.tasks import Task
 from .base import ExpertContext, Grip, Hold, Move, Path
 
 CLOSED, OPEN = 1.0, 0.0

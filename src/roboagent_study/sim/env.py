@@ -16,7 +16,8 @@ from gymnasium import spaces
 from ..constants import ACTION_DIM, ARM_DOF, CAMERAS, DEPTH_KEYS, QP_ARM, QP_EE, RGB_KEYS
 from .levels import check_level, sample_episode
 from .render import MultiCamRenderer
-from .tasks import Task, get_task, record_start
+from .starts import record_start
+from .tasks import Task, get_task
 from .world import SUBSTEPS, KitchenWorld
 
 #: Default image size (height, width): RoboSet's 240x424 aspect (1.78), small enough for CPU

@@ -1,0 +1,151 @@
+"""Success predicates: ``(world, state) -> bool`` from simulator state only.
+
+Success means done: the object is where the instruction says, released and at rest.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .geometry import OVEN_FRONT, OVEN_TRAY_Z, container_rim, in_drawer_xy, inside_oven_xy, oven_frame
+from .kitchen import WIPE_HALF
+from .world import KitchenWorld
+
+# Thresholds of the success predicates.
+# Thresholds of the success predicates.
+DRAWER_OPEN_Q = 0.12
+DRAWER_CLOSED_Q = 0.015
+DOOR_OPEN_ANGLE = 1.2
+DOOR_CLOSED_ANGLE = 0.06
+LEVER_PRESSED = 0.035
+LIFT = 0.04
+
+
+def drawer_opened(direction: int):
+    def ok(world, state):
+        q = world.joint("drawer_slide")
+        if direction == 0:
+            return abs(q) > DRAWER_OPEN_Q
+        return direction * q > DRAWER_OPEN_Q
+    return ok
+
+
+def drawer_closed(world, state):
+    return abs(world.joint("drawer_slide")) < DRAWER_CLOSED_Q
+
+
+def door_opened(world, state):
+    return world.joint("oven_door_hinge") > DOOR_OPEN_ANGLE
+
+
+def door_closed(world, state):
+    return world.joint("oven_door_hinge") < DOOR_CLOSED_ANGLE
+
+
+def lever_pressed(world, state):
+    return world.joint("toaster_plunger") > LEVER_PRESSED
+
+
+def picked(obj: str, lift: float = LIFT):
+    def ok(world, state):
+        return world.held(obj) and world.obj_pos(obj)[2] > state["start_z"][obj] + lift
+    return ok
+
+
+def released(world, obj) -> bool:
+    return not world.held(obj) and world.obj_speed(obj) < 0.05 and world.gripper_opening > 0.3
+
+
+def on_table(obj: str):
+    """Resting on the table top (touching it, whichever side down), outside every fixture, not held."""
+    def ok(world, state):
+        p = world.obj_pos(obj)
+        if p[2] > 0.05 or not released(world, obj) or not world.touching_geom(obj, "table"):
+            return False
+        if in_drawer_xy(world, p) or inside_oven_xy(world, p):
+            return False
+        return 0.15 < p[0] < 0.85 and abs(p[1]) < 0.75
+    return ok
+
+
+def in_drawer(obj: str):
+    def ok(world, state):
+        p = world.obj_pos(obj)
+        return in_drawer_xy(world, p) and 0.005 < p[2] < 0.05 and released(world, obj)
+    return ok
+
+
+def in_oven(obj: str, points: tuple[str, ...]):
+    """The object's reference points are all inside the cavity and it rests there."""
+    def ok(world, state):
+        if not released(world, obj):
+            return False
+        return all(inside_oven_xy(world, world.site_pos(s), margin=0.005) for s in points) and \
+            oven_frame(world, world.obj_pos(obj))[2] < OVEN_TRAY_Z + 0.02
+    return ok
+
+
+def out_of_oven(obj: str, points: tuple[str, ...]):
+    def ok(world, state):
+        if not released(world, obj) or not world.touching_geom(obj, "table"):
+            return False
+        return all(oven_frame(world, world.site_pos(s))[0] < OVEN_FRONT - 0.01 for s in points)
+    return ok
+
+
+def lid_on(lid: str, container: str):
+    def ok(world, state):
+        rim = container_rim(world, container)
+        p = world.obj_pos(lid)
+        return (np.linalg.norm(p[:2] - rim[:2]) < 0.015 and abs(p[2] - rim[2]) < 0.008
+                and released(world, lid))
+    return ok
+
+
+def lid_off(lid: str, container: str):
+    def ok(world, state):
+        rim = container_rim(world, container)
+        return world.held(lid) and world.obj_pos(lid)[2] > rim[2] + 0.03
+    return ok
+
+
+def in_container(obj: str, container: str, inner_half: float):
+    def ok(world, state):
+        p, c = world.obj_pos(obj), world.obj_pos(container)
+        rim = container_rim(world, container)
+        return (np.all(np.abs(p[:2] - c[:2]) < inner_half) and p[2] < rim[2] and released(world, obj))
+    return ok
+
+
+WIPE_BINS = 12
+
+
+def wipe_update(world: KitchenWorld, state: dict) -> None:
+    """Marks the bins of the counter area the towel has passed over while touching it."""
+    p = world.obj_pos("towel")
+    area = world.site_pos("wipe_area")
+    if p[2] > 0.006 or not world.held("towel") or abs(p[0] - area[0]) > WIPE_HALF[0] + 0.01:
+        return
+    edges = np.linspace(area[1] - WIPE_HALF[1], area[1] + WIPE_HALF[1], WIPE_BINS + 1)
+    centers = 0.5 * (edges[1:] + edges[:-1])
+    hit = np.abs(centers - p[1]) < 0.03
+    wiped = state.setdefault("wiped_at", [None] * WIPE_BINS)
+    step = state.get("step", 0)
+    for i in np.flatnonzero(hit):
+        if wiped[i] is None:
+            wiped[i] = step
+
+
+def wiped(direction: int):
+    """At least 85% of the area wiped, in the instructed direction (+1 = towards +y, the left)."""
+    def ok(world, state):
+        times = state.get("wiped_at")
+        if not times:
+            return False
+        done = [(i, t) for i, t in enumerate(times) if t is not None]
+        if len(done) < 0.85 * WIPE_BINS:
+            return False
+        order = np.corrcoef([i for i, _ in done], [t for _, t in done])[0, 1] if len(done) > 2 else 0.0
+        return bool(np.nan_to_num(order) * direction > 0.5)
+    return ok
+
