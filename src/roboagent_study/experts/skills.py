@@ -122,7 +122,9 @@ def plunge(ctx: ExpertContext) -> Iterator:
     w = ctx.world
     top = w.site_pos("toaster_lever")
     yaw = 0.0
-    above = top + UP * FINGERTIP_DEPTH + _jit(ctx)
+    # on the lever's front half: its rear half lies 1.5 cm from the toaster's top edge, which a
+    # fingertip catches on
+    above = top + UP * FINGERTIP_DEPTH + np.array([-0.01, 0.0, 0.0]) + _jit(ctx)
     yield from transit(ctx, above + UP * ctx.style.approach, yaw, CLOSED, speed=0.25)  # above the lever
     yield Move(above + UP * 0.005, yaw, CLOSED, 0.1)                   # fingertips on it
     yield Move(above - UP * 0.052, yaw, CLOSED, 0.08)                  # press it down

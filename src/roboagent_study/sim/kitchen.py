@@ -297,6 +297,9 @@ def _add_toaster(spec: mujoco.MjSpec) -> None:
     lever = toaster.add_body()
     lever.name = "toaster_lever"
     lever.pos = [-0.075, 0, 0.115]
+    # Held up against gravity (a real lever's spring): without it the lever crept down through
+    # its friction and "plunged" itself in 19 steps with no robot motion.
+    lever.gravcomp = 1.0
     j = lever.add_joint()
     j.name = "toaster_plunger"
     j.type = mujoco.mjtJoint.mjJNT_SLIDE

@@ -231,6 +231,8 @@ def wipe_setup(direction: int):
 
 
 def toaster_setup(world, rng, jitter):
+    """The toaster somewhere along the counter's back edge: its lever is never where the hand starts."""
+    world.shift_fixture("toaster", noise(rng, jitter, 0.03), noise(rng, jitter, 0.04))
     world.set_joint("toaster_plunger", 0.0)
     return record_start(world, {})
 

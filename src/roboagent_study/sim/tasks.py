@@ -22,7 +22,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Callable
 
-
 from .kitchen import DRAWER_TRAVEL
 from .starts import (bowl_setup, cleaning_setup, drawer_item_setup, drawer_setup, oven_setup, table_object_setup,
                      tea_setup, toaster_setup, wipe_setup)

@@ -91,6 +91,11 @@ class KitchenWorld:
             m.body_pos[b] = pos + np.array([dx, dy, 0.0])
         self.scene = scene
 
+    def shift_fixture(self, name: str, dx: float, dy: float) -> None:
+        """Move a fixture from where the scene put it (a start-state variation; the next
+        ``apply_scene`` puts it back)."""
+        self.model.body_pos[self._fixture_body[name]] += np.array([dx, dy, 0.0])
+
     def fixture_pos(self, name: str) -> np.ndarray:
         return self.model.body_pos[self._fixture_body[name]].copy()
 
