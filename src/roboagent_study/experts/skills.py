@@ -12,7 +12,7 @@ import numpy as np
 
 from ..sim.kitchen import FINGERTIP_DEPTH, GRASPS, OVEN_HALF, WIPE_HALF
 from ..sim.geometry import (BOWL_IN_OVEN_X, OVEN_FRONT, OVEN_TOP_Z, OVEN_TRAY_Z, TOAST_IN_OVEN_X, container_rim,
-                            drawer_exposed_spot, free_table_spot, inside_oven_xy, oven_frame, oven_point)
+                            drawer_exposed_spot, free_table_spot, grasp_point, inside_oven_xy, oven_frame, oven_point)
 from ..sim.tasks import Task
 from .base import ExpertContext, Grip, Hold, Move, Path
 
@@ -136,7 +136,7 @@ def plunge(ctx: ExpertContext) -> Iterator:
 def grasp_pose(ctx: ExpertContext, obj: str) -> tuple[np.ndarray, float, float]:
     """Where the end-effector site goes to hold ``obj``: (position, yaw, pitch)."""
     w = ctx.world
-    site, pitch, yaw_off = GRASPS[obj]
+    _, pitch, yaw_off = GRASPS[obj]
     yaw = w.obj_yaw(obj) + yaw_off
     if pitch == 0.0 and ctx.style.flip:   # symmetric grasp: either way round
         yaw += np.pi
@@ -145,11 +145,7 @@ def grasp_pose(ctx: ExpertContext, obj: str) -> tuple[np.ndarray, float, float]:
         cur = _ee_yaw(ctx)
         if abs(wrap(yaw + np.pi - cur)) < abs(wrap(yaw - cur)) and not ctx.style.flip:
             yaw = wrap(yaw + np.pi)
-    pos = w.site_pos(site)
-    base = w.obj_pos(obj)[2]
-    # the fingertips must stay above the surface the object rests on
-    pos[2] = max(pos[2], base + FINGERTIP_DEPTH * np.cos(pitch) + 0.004)
-    return pos, yaw, pitch
+    return grasp_point(w, obj), yaw, pitch
 
 
 def pick(ctx: ExpertContext, obj: str, lift: float = 0.10, opening: float = OPEN,

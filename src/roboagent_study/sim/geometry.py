@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kitchen import DRAWER_HALF, GRASPS, OVEN_HALF
+from .kitchen import DRAWER_HALF, FINGERTIP_DEPTH, GRASPS, OVEN_HALF
 from .world import KitchenWorld
 
 OVEN_FRONT = -OVEN_HALF[0]      # oven-frame x of the opening
@@ -106,6 +106,15 @@ def in_drawer_xy(world, p) -> bool:
 def inside_oven_xy(world, p, margin=0.0) -> bool:
     o = oven_frame(world, p)
     return OVEN_FRONT + margin < o[0] < OVEN_HALF[0] and abs(o[1]) < OVEN_HALF[1] - 0.012
+
+
+def grasp_point(world: KitchenWorld, obj: str) -> np.ndarray:
+    """Where the end-effector site goes to hold ``obj``: its grasp site, raised so that the
+    fingertips stay just above the surface the object stands on (its base)."""
+    site, pitch, _ = GRASPS[obj]
+    pos = world.site_pos(site)
+    pos[2] = max(pos[2], world.obj_pos(obj)[2] + FINGERTIP_DEPTH * np.cos(pitch) + 0.004)
+    return pos
 
 
 #: How far each open fingertip reaches across from a grasp point (m).

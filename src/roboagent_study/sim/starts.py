@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .geometry import (BOWL_IN_OVEN_X, FOOTPRINT, OVEN_TOP_Z, OVEN_TRAY_Z, container_rim, drawer_exposed_spot,
-                       fingertips_clear, in_fixture, noise, oven_point, table_spot)
+                       fingertips_clear, grasp_point, in_fixture, noise, oven_point, table_spot)
 from .kitchen import DRAWER_HALF, DRAWER_TRAVEL, GRASPS, OVEN_DOOR_OPEN
 from .success import WIPE_BINS
 from .world import KitchenWorld
@@ -34,16 +34,17 @@ def record_start(world, state: dict) -> dict:
 def grasp_start(world: KitchenWorld, obj: str, rng, jitter, lift: float = 0.10) -> None:
     """Start with ``obj`` held, lifted ``lift`` above where it lies (the end of a Pick).
 
-    The object must already be placed; the arm is put where the pick's expert leaves it.
+    The object must already be placed; the arm is put where the pick's expert leaves it, the
+    fingertips just above the object's base (held higher, a Place let it go from 3-4 cm up).
     """
     from .ik import top_down_quat  # local: only setups that start in-hand need IK
 
-    site, pitch, yaw_off = GRASPS[obj]
+    _, pitch, yaw_off = GRASPS[obj]
     world.forward()
     pos = world.obj_pos(obj) + np.array([0, 0, lift + noise(rng, jitter, 0.01)])
     world.place(obj, pos, world.obj_yaw(obj))
     world.forward()
-    target = world.site_pos(site)
+    target = grasp_point(world, obj)
     yaw = world.obj_yaw(obj) + yaw_off
     yaw = float(np.arctan2(np.sin(yaw), np.cos(yaw)))
     ik = world.ik

@@ -12,34 +12,45 @@ from .kitchen import WIPE_HALF
 from .world import KitchenWorld
 
 # Thresholds of the success predicates.
-# Thresholds of the success predicates.
 DRAWER_OPEN_Q = 0.12
 DRAWER_CLOSED_Q = 0.015
 DOOR_OPEN_ANGLE = 1.2
 DOOR_CLOSED_ANGLE = 0.06
 LEVER_PRESSED = 0.035
 LIFT = 0.04
+#: At rest: a fixture's joint (m/s or rad/s) and a free object (m/s, rad/s) move slower than this.
+FIXTURE_REST = 0.05
+OBJECT_REST_SPEED = 0.05
+OBJECT_REST_SPIN = 1.0
+#: A placed object was let go at most this far above (m) and beside (m) where it rests: the
+#: experts let go 0-1 cm above the goal; a drop from carrying height or a throw is further.
+RELEASE_DROP = 0.03
+RELEASE_SLIDE = 0.03
+
+
+def _still(world, joint: str) -> bool:
+    return abs(world.joint_velocity(joint)) < FIXTURE_REST
 
 
 def drawer_opened(direction: int):
+    """Open past DRAWER_OPEN_Q (towards ``direction``; 0 = either way) and at rest, not flung past it."""
     def ok(world, state):
         q = world.joint("drawer_slide")
-        if direction == 0:
-            return abs(q) > DRAWER_OPEN_Q
-        return direction * q > DRAWER_OPEN_Q
+        far = abs(q) > DRAWER_OPEN_Q if direction == 0 else direction * q > DRAWER_OPEN_Q
+        return far and _still(world, "drawer_slide")
     return ok
 
 
 def drawer_closed(world, state):
-    return abs(world.joint("drawer_slide")) < DRAWER_CLOSED_Q
+    return abs(world.joint("drawer_slide")) < DRAWER_CLOSED_Q and _still(world, "drawer_slide")
 
 
 def door_opened(world, state):
-    return world.joint("oven_door_hinge") > DOOR_OPEN_ANGLE
+    return world.joint("oven_door_hinge") > DOOR_OPEN_ANGLE and _still(world, "oven_door_hinge")
 
 
 def door_closed(world, state):
-    return world.joint("oven_door_hinge") < DOOR_CLOSED_ANGLE
+    return world.joint("oven_door_hinge") < DOOR_CLOSED_ANGLE and _still(world, "oven_door_hinge")
 
 
 def lever_pressed(world, state):
@@ -52,15 +63,37 @@ def picked(obj: str, lift: float = LIFT):
     return ok
 
 
+def track_release(obj: str):
+    """Task update: where ``obj`` was at the last step the fingers held it (where it was let go)."""
+    def update(world: KitchenWorld, state: dict) -> None:
+        if world.held(obj):
+            state.setdefault("held_at", {})[obj] = world.obj_pos(obj).tolist()
+    return update
+
+
 def released(world, obj) -> bool:
-    return not world.held(obj) and world.obj_speed(obj) < 0.05 and world.gripper_opening > 0.3
+    """Out of the open hand and at rest."""
+    return (not world.held(obj) and world.gripper_opening > 0.3 and world.obj_speed(obj) < OBJECT_REST_SPEED
+            and world.obj_spin(obj) < OBJECT_REST_SPIN)
+
+
+def let_down(world, state, obj: str, drop: float = RELEASE_DROP) -> bool:
+    """Released and at rest where the hand let it go: set down, not dropped from height or thrown.
+
+    Needs ``track_release(obj)`` as the task's update (an object never held was never placed).
+    """
+    held_at = state.get("held_at", {}).get(obj)
+    if held_at is None or not released(world, obj):
+        return False
+    held_at, p = np.asarray(held_at), world.obj_pos(obj)
+    return held_at[2] - p[2] < drop and float(np.hypot(*(held_at[:2] - p[:2]))) < RELEASE_SLIDE
 
 
 def on_table(obj: str):
-    """Resting on the table top (touching it, whichever side down), outside every fixture, not held."""
+    """Set down on the table top (touching it, whichever side down), outside every fixture."""
     def ok(world, state):
         p = world.obj_pos(obj)
-        if p[2] > 0.05 or not released(world, obj) or not world.touching_geom(obj, "table"):
+        if p[2] > 0.05 or not world.touching_geom(obj, "table") or not let_down(world, state, obj):
             return False
         if in_drawer_xy(world, p) or inside_oven_xy(world, p):
             return False
@@ -71,14 +104,14 @@ def on_table(obj: str):
 def in_drawer(obj: str):
     def ok(world, state):
         p = world.obj_pos(obj)
-        return in_drawer_xy(world, p) and 0.005 < p[2] < 0.05 and released(world, obj)
+        return in_drawer_xy(world, p) and 0.005 < p[2] < 0.05 and let_down(world, state, obj)
     return ok
 
 
 def in_oven(obj: str, points: tuple[str, ...]):
-    """The object's reference points are all inside the cavity and it rests there."""
+    """The object's reference points are all inside the cavity, and it was set down on the tray."""
     def ok(world, state):
-        if not released(world, obj):
+        if not let_down(world, state, obj):
             return False
         return all(inside_oven_xy(world, world.site_pos(s), margin=0.005) for s in points) and \
             oven_frame(world, world.obj_pos(obj))[2] < OVEN_TRAY_Z + 0.02
@@ -86,19 +119,21 @@ def in_oven(obj: str, points: tuple[str, ...]):
 
 
 def out_of_oven(obj: str, points: tuple[str, ...]):
+    """Every reference point in front of the oven, set down on the table."""
     def ok(world, state):
-        if not released(world, obj) or not world.touching_geom(obj, "table"):
+        if not world.touching_geom(obj, "table") or not let_down(world, state, obj):
             return False
         return all(oven_frame(world, world.site_pos(s))[0] < OVEN_FRONT - 0.01 for s in points)
     return ok
 
 
 def lid_on(lid: str, container: str):
+    """Seated on the container's rim and set down there (a lid dropped onto it does not count)."""
     def ok(world, state):
         rim = container_rim(world, container)
         p = world.obj_pos(lid)
         return (np.linalg.norm(p[:2] - rim[:2]) < 0.015 and abs(p[2] - rim[2]) < 0.008
-                and released(world, lid))
+                and let_down(world, state, lid))
     return ok
 
 
@@ -110,30 +145,38 @@ def lid_off(lid: str, container: str):
 
 
 def in_container(obj: str, container: str, inner_half: float):
+    """At rest inside the container, let go inside its opening (not tossed in from above)."""
     def ok(world, state):
         p, c = world.obj_pos(obj), world.obj_pos(container)
         rim = container_rim(world, container)
-        return (np.all(np.abs(p[:2] - c[:2]) < inner_half) and p[2] < rim[2] and released(world, obj))
+        held_at = state.get("held_at", {}).get(obj)
+        if held_at is None or not released(world, obj):
+            return False
+        inside = np.all(np.abs(p[:2] - c[:2]) < inner_half) and p[2] < rim[2]
+        let_go_in = held_at[2] < rim[2] and np.all(np.abs(np.asarray(held_at[:2]) - c[:2]) < inner_half)
+        return bool(inside and let_go_in)
     return ok
 
 
 WIPE_BINS = 12
 
 
-def wipe_update(world: KitchenWorld, state: dict) -> None:
-    """Marks the bins of the counter area the towel has passed over while touching it."""
-    p = world.obj_pos("towel")
-    area = world.site_pos("wipe_area")
-    if p[2] > 0.006 or not world.held("towel") or abs(p[0] - area[0]) > WIPE_HALF[0] + 0.01:
-        return
-    edges = np.linspace(area[1] - WIPE_HALF[1], area[1] + WIPE_HALF[1], WIPE_BINS + 1)
-    centers = 0.5 * (edges[1:] + edges[:-1])
-    hit = np.abs(centers - p[1]) < 0.03
-    wiped = state.setdefault("wiped_at", [None] * WIPE_BINS)
-    step = state.get("step", 0)
-    for i in np.flatnonzero(hit):
-        if wiped[i] is None:
-            wiped[i] = step
+def track_wipe(obj: str):
+    """Task update: marks the bins of the counter area ``obj`` has passed over, held, touching it."""
+    def update(world: KitchenWorld, state: dict) -> None:
+        p = world.obj_pos(obj)
+        area = world.site_pos("wipe_area")
+        if p[2] > 0.006 or not world.held(obj) or abs(p[0] - area[0]) > WIPE_HALF[0] + 0.01:
+            return
+        edges = np.linspace(area[1] - WIPE_HALF[1], area[1] + WIPE_HALF[1], WIPE_BINS + 1)
+        centers = 0.5 * (edges[1:] + edges[:-1])
+        hit = np.abs(centers - p[1]) < 0.03
+        wiped = state.setdefault("wiped_at", [None] * WIPE_BINS)
+        step = state.get("step", 0)
+        for i in np.flatnonzero(hit):
+            if wiped[i] is None:
+                wiped[i] = step
+    return update
 
 
 def wiped(direction: int):

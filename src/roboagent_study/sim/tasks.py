@@ -26,7 +26,8 @@ from .kitchen import DRAWER_TRAVEL
 from .starts import (bowl_setup, cleaning_setup, drawer_item_setup, drawer_setup, oven_setup, table_object_setup,
                      tea_setup, toaster_setup, wipe_setup)
 from .success import (door_closed, door_opened, drawer_closed, drawer_opened, in_container, in_drawer, in_oven,
-                      lever_pressed, lid_off, lid_on, on_table, out_of_oven, picked, wipe_update, wiped)
+                      lever_pressed, lid_off, lid_on, on_table, out_of_oven, picked, track_release, track_wipe,
+                      wiped)
 
 SKILLS = ("Slide-Open", "Slide-Close", "Flap-Open", "Flap-Close", "Cap", "Uncap", "Pick", "Place",
           "Wipe", "Plunge", "Slide-in", "Slide-out")
@@ -86,7 +87,13 @@ class Task:
 
 # --------------------------------------------------------------------------------------
 # the registry
+#: Skills that set their object down: success asks where the hand let it go (``track_release``).
+PLACING_SKILLS = ("Place", "Cap", "Slide-in", "Slide-out")
+
+
 def _task(name, skill, obj, instruction, horizon, setup, success, activities=(), split="train", **kw):
+    if skill in PLACING_SKILLS:
+        kw.setdefault("update", track_release(obj))
     return Task(name, skill, obj, instruction, tuple(activities), split, horizon, setup, success, **kw)
 
 
@@ -147,7 +154,7 @@ def _build_registry() -> dict[str, Task]:
     for d, side, words in ((1, "r2l", "from right to left"), (-1, "l2r", "from left to right")):
         t.append(_task(f"wipe_counter_{side}", "Wipe", "towel", f"Wipe counter {words}", 35,
                        wipe_setup(d), wiped(d), ("cleaning_up",) if side == "r2l" else (),
-                       update=wipe_update, params={"direction": d}))
+                       update=track_wipe("towel"), params={"direction": d}))
     # Bowl (20 and the activity table's bowl tasks)
     t.append(_task("pick_bowl_oven", "Pick", "bowl", "Pick bowl from the oven", 25,
                    bowl_setup("oven", held=False), picked("bowl", 0.01), ("serve_soup",)))

@@ -189,11 +189,19 @@ class KitchenWorld:
         v = self._obj_dadr[name]
         return float(np.linalg.norm(self.data.qvel[v:v + 3]))
 
+    def obj_spin(self, name: str) -> float:
+        """Angular speed (rad/s)."""
+        v = self._obj_dadr[name]
+        return float(np.linalg.norm(self.data.qvel[v + 3:v + 6]))
+
     def site_pos(self, name: str) -> np.ndarray:
         return self.data.site_xpos[self.ids.site(name)].copy()
 
     def joint(self, name: str) -> float:
         return float(self.data.qpos[self.ids.joint_qpos(name)])
+
+    def joint_velocity(self, name: str) -> float:
+        return float(self.data.qvel[self.ids.joint_dof(name)])
 
     def set_joint(self, name: str, value: float) -> None:
         self.data.qpos[self.ids.joint_qpos(name)] = value
