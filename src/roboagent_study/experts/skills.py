@@ -10,7 +10,7 @@ from typing import Iterator
 
 import numpy as np
 
-from ..sim.kitchen import FINGERTIP_DEPTH, GRASPS, OVEN_HALF, WIPE_HALF
+from ..sim.kitchen import FINGERTIP_DEPTH, GRASPS, OVEN_HALF, WIPE_HALF, shape
 from ..sim.geometry import (BOWL_IN_OVEN_X, OVEN_FRONT, OVEN_TOP_Z, OVEN_TRAY_Z, TOAST_IN_OVEN_X, container_rim,
                             drawer_exposed_spot, free_table_spot, grasp_point, inside_oven_xy, oven_frame, oven_point)
 from ..sim.tasks import Task
@@ -195,7 +195,7 @@ def place(ctx: ExpertContext, obj: str, target_base: np.ndarray, drop: float = 0
     down[2] = max(down[2], target_base[2] + FINGERTIP_DEPTH * np.cos(pitch) + 0.004)
     above = above + _jit(ctx)
     # a bowl held by its lug swings: carry it gently
-    yield from transit(ctx, above, yaw, CLOSED, pitch, speed=0.13 if obj == "bowl" else 0.2)  # over the target
+    yield from transit(ctx, above, yaw, CLOSED, pitch, speed=0.13 if shape(obj) == "bowl" else 0.2)  # over the target
     yield Move(down, yaw, CLOSED, 0.08, pitch)                # lower until it touches
     yield Grip(OPEN, 2)                                       # release
     yield Move(down - _axis(yaw, pitch) * 0.06 + UP * 0.04, yaw, OPEN, 0.15, pitch)  # back off
@@ -216,11 +216,11 @@ def place_in_drawer(ctx, obj) -> Iterator:
     w = ctx.world
     spot = drawer_exposed_spot(w, w.joint("drawer_slide"), ctx.rng, 0.5)
     yaw = None
-    if obj == "bowl":
+    if shape(obj) == "bowl":
         # The lug must point out of the tray (+x is the rear), within BOWL_LUG_TOLERANCE of
         # straight out: turning a bowl held at an angle all the way round while carrying it to
         # the far drawer pins the wrist at its limit and the arm swings onto another branch.
-        off = wrap(w.obj_yaw("bowl") - np.pi)
+        off = wrap(w.obj_yaw(obj) - np.pi)
         yaw = np.pi + float(np.clip(off, -BOWL_LUG_TOLERANCE, BOWL_LUG_TOLERANCE))
     yield from place(ctx, obj, spot, target_obj_yaw=yaw, approach_height=0.08)
 
@@ -244,8 +244,9 @@ def slide_in(ctx: ExpertContext, obj: str = "bowl") -> Iterator:
     """Carry the object in through the oven's opening at tray height, set it down, back out."""
     w = ctx.world
     pitch = GRASPS[obj][1]
-    obj_yaw = np.pi if obj == "bowl" else 0.0     # the bowl's lug / the toast's end to the front
-    depth = BOWL_IN_OVEN_X if obj == "bowl" else TOAST_IN_OVEN_X
+    bowl = shape(obj) == "bowl"
+    obj_yaw = np.pi if bowl else 0.0     # the bowl's lug / the toast's end to the front
+    depth = BOWL_IN_OVEN_X if bowl else TOAST_IN_OVEN_X
     inside = oven_point(w, depth, 0.0, OVEN_TRAY_Z + 0.004) + _jit(ctx) * np.array([0.5, 1, 0])
     front = oven_point(w, OVEN_FRONT - 0.12, inside[1] - w.fixture_pos("oven")[1], OVEN_TRAY_Z + 0.02)
     ee_front, yaw = carry_pose(ctx, obj, front + UP * 0.03, obj_yaw)
@@ -277,12 +278,12 @@ def slide_out(ctx: ExpertContext, obj: str = "bowl") -> Iterator:
     yield from place(ctx, obj, spot, approach_height=0.06)
 
 
-def wipe(ctx: ExpertContext, direction: int) -> Iterator:
+def wipe(ctx: ExpertContext, direction: int, obj: str = "towel") -> Iterator:
     w = ctx.world
     area = w.site_pos("wipe_area")
     start = area + np.array([0, -direction * (WIPE_HALF[1] - 0.005), 0.0]) + _jit(ctx) * np.array([1, 0, 0])
     end = area + np.array([0, direction * (WIPE_HALF[1] - 0.005), 0.0])
-    ee_above, yaw = carry_pose(ctx, "towel", start + UP * 0.05, None)
+    ee_above, yaw = carry_pose(ctx, obj, start + UP * 0.05, None)
     offset = ee_above - (start + UP * 0.05)
     yield from transit(ctx, ee_above, yaw, CLOSED)                          # above the area's start
     yield Move(start + offset - UP * 0.004, yaw, CLOSED, 0.08)              # towel onto the counter
@@ -325,5 +326,5 @@ def plan_for(task: Task):
     if s == "Slide-out":
         return lambda ctx: slide_out(ctx, o)
     if s == "Wipe":
-        return lambda ctx: wipe(ctx, p["direction"])
+        return lambda ctx: wipe(ctx, p["direction"], o)
     raise ValueError(f"no expert plan for task {task.name!r} (skill {s!r}, params {p})")

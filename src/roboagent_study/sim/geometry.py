@@ -29,7 +29,7 @@ def table_spot(world: KitchenWorld, rng, jitter, center=(0.42, 0.0), half=(0.04,
 #: Rough footprint radius of each object on the table (m), to keep placements apart.
 FOOTPRINT = {"bowl": 0.06, "plate": 0.07, "butter": 0.035, "towel": 0.05, "jar": 0.08, "jar_lid": 0.075,
              "mug": 0.06, "mug_lid": 0.06, "teabag": 0.02, "cup": 0.025, "banana": 0.06, "watermelon": 0.04,
-             "toast": 0.045}
+             "toast": 0.045, "pot": 0.06, "sponge": 0.05}
 
 
 def in_fixture(world: KitchenWorld, x: float, y: float, r: float) -> bool:
@@ -121,10 +121,20 @@ def grasp_point(world: KitchenWorld, obj: str) -> np.ndarray:
 FINGER_REACH = 0.05
 
 
+#: How far the wrist of a leaning grasp (pitch > 0) lies back from the grasp point (m).
+WRIST_REACH = 0.09
+
+
 def fingertips_clear(world: KitchenWorld, obj: str) -> bool:
-    """Whether both open fingertips, around ``obj``'s grasp point, clear every fixture."""
-    site, _, yaw_off = GRASPS[obj]
+    """Whether both open fingertips, around ``obj``'s grasp point, clear every fixture, and so
+    does the wrist of a hand that leans back along the object (the bowl's lug)."""
+    site, pitch, yaw_off = GRASPS[obj]
     yaw = world.obj_yaw(obj) + yaw_off
     across = np.array([np.sin(yaw), -np.cos(yaw)])   # the fingers' closing axis
     grasp = world.site_pos(site)[:2]
-    return not any(in_fixture(world, *(grasp + k * FINGER_REACH * across), 0.01) for k in (-1, 1))
+    if any(in_fixture(world, *(grasp + k * FINGER_REACH * across), 0.01) for k in (-1, 1)):
+        return False
+    if pitch > 0:   # the hand leans away from where the fingers point
+        wrist = grasp - WRIST_REACH * np.array([np.cos(yaw), np.sin(yaw)])
+        return not in_fixture(world, *wrist, 0.04)
+    return True

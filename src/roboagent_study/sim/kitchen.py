@@ -57,13 +57,22 @@ GRASPS = {
     "banana": ("banana_grasp", 0.0, 0.0),
     "watermelon": ("watermelon_grasp", 0.0, 0.0),
     "toast": ("toast_grasp", 0.6, 0.0),
+    "pot": ("pot_grasp", 0.6, np.pi),
+    "sponge": ("sponge_grasp", 0.0, 0.0),
 }
+#: Held-out (L3) objects built as another object's shape in a new appearance: name -> that object.
+SHAPE_OF = {"pot": "bowl", "sponge": "towel"}
+
+
+def shape(obj: str) -> str:
+    """The object whose shape ``obj`` has (itself for most objects)."""
+    return SHAPE_OF.get(obj, obj)
 
 #: Free objects: name -> colour. Their shapes are built in ``_add_objects``.
 OBJECTS = (
     "bowl", "plate", "butter", "towel", "jar", "jar_lid", "mug", "mug_lid", "teabag", "cup",
     # held-out appearances (L3) and the plasticity task's object
-    "banana", "watermelon", "toast",
+    "banana", "watermelon", "toast", "pot", "sponge",
     # distractors: d_train_* appear in training scenes, d_new_* only at L2
     "d_train_0", "d_train_1", "d_new_0", "d_new_1", "d_new_2", "d_new_3",
 )
@@ -354,18 +363,33 @@ def _lid(body, name, half, plug, rgba):
     _site(body, f"{name}_grasp", (0, 0, 2 * hz + FINGERTIP_DEPTH + 0.006))
 
 
+GRIP_FRICTION = (1.5, 0.02, 0.0001)
+
+
+def _bowl(b, name, rgba, inside_rgba):
+    """A soup bowl with a lug handle: the gripper holds the lug, so the bowl can go deep into
+    the oven while the hand stays outside it."""
+    _geom(b, f"{name}_body", CYL, (0.04, 0.0225), pos=(0, 0, 0.0225), rgba=rgba, mass=0.08)
+    _visual(b, f"{name}_inside", CYL, (0.033, 0.001), pos=(0, 0, 0.0455), rgba=inside_rgba)
+    _geom(b, f"{name}_lug", BOX, (0.022, 0.012, 0.008), pos=(0.058, 0, 0.036), rgba=rgba,
+          mass=0.01, friction=GRIP_FRICTION)
+    _site(b, f"{name}_center", (0, 0, 0))
+    _site(b, f"{name}_grasp", (0.068, 0, 0.058))
+
+
+def _towel(b, name, rgba, fold_rgba):
+    """A folded towel, tall enough to stick out below the fingertips when wiping."""
+    _geom(b, f"{name}_body", BOX, (0.045, 0.019, 0.03), pos=(0, 0, 0.03), rgba=rgba, mass=0.05,
+          friction=GRIP_FRICTION)
+    _visual(b, f"{name}_fold", BOX, (0.0455, 0.0195, 0.002), pos=(0, 0, 0.04), rgba=fold_rgba)
+    _site(b, f"{name}_center", (0, 0, 0))
+    _site(b, f"{name}_grasp", (0, 0, 0.057))
+
+
 def _add_objects(spec: mujoco.MjSpec) -> None:
-    grip = (1.5, 0.02, 0.0001)
+    grip = GRIP_FRICTION
     i = iter(range(len(OBJECTS)))
-    b = _free(spec, "bowl", next(i))
-    # A soup bowl with a lug handle: the gripper holds the lug, so the bowl can go deep into
-    # the oven while the hand stays outside it.
-    _geom(b, "bowl_body", CYL, (0.04, 0.0225), pos=(0, 0, 0.0225), rgba=(0.85, 0.85, 0.9, 1), mass=0.08)
-    _visual(b, "bowl_inside", CYL, (0.033, 0.001), pos=(0, 0, 0.0455), rgba=(0.55, 0.3, 0.15, 1))
-    _geom(b, "bowl_lug", BOX, (0.022, 0.012, 0.008), pos=(0.058, 0, 0.036), rgba=(0.85, 0.85, 0.9, 1),
-          mass=0.01, friction=grip)
-    _site(b, "bowl_center", (0, 0, 0))
-    _site(b, "bowl_grasp", (0.068, 0, 0.058))
+    _bowl(_free(spec, "bowl", next(i)), "bowl", (0.85, 0.85, 0.9, 1), (0.55, 0.3, 0.15, 1))
     b = _free(spec, "plate", next(i))
     _geom(b, "plate_body", CYL, (0.07, 0.006), pos=(0, 0, 0.006), rgba=(0.95, 0.95, 0.95, 1), mass=0.1)
     _site(b, "plate_center", (0, 0, 0))
@@ -374,13 +398,7 @@ def _add_objects(spec: mujoco.MjSpec) -> None:
           mass=0.05, friction=grip)
     _site(b, "butter_center", (0, 0, 0))
     _site(b, "butter_grasp", (0, 0, 0.016))
-    b = _free(spec, "towel", next(i))
-    # A folded towel, tall enough to stick out below the fingertips when wiping.
-    _geom(b, "towel_body", BOX, (0.045, 0.019, 0.03), pos=(0, 0, 0.03), rgba=(0.2, 0.45, 0.8, 1),
-          mass=0.05, friction=grip)
-    _visual(b, "towel_fold", BOX, (0.0455, 0.0195, 0.002), pos=(0, 0, 0.04), rgba=(0.9, 0.9, 0.95, 1))
-    _site(b, "towel_center", (0, 0, 0))
-    _site(b, "towel_grasp", (0, 0, 0.057))
+    _towel(_free(spec, "towel", next(i)), "towel", (0.2, 0.45, 0.8, 1), (0.9, 0.9, 0.95, 1))
     b = _free(spec, "jar", next(i))
     _container(b, "jar", (0.06, 0.06, 0.035), 0.008, (0.55, 0.75, 0.70, 1), mass=0.4)
     b = _free(spec, "jar_lid", next(i))
@@ -425,6 +443,9 @@ def _add_objects(spec: mujoco.MjSpec) -> None:
     _visual(b, "toast_crust", BOX, (0.041, 0.0115, 0.004), pos=(0, 0, 0.068), rgba=(0.55, 0.33, 0.12, 1))
     _site(b, "toast_center", (0, 0, 0))
     _site(b, "toast_grasp", (-0.026, 0, 0.048))  # held by its rear end
+    # L3 appearances of training shapes (sim.scenes.L3_OBJECT_APPEARANCES says what they look like)
+    _bowl(_free(spec, "pot", next(i)), "pot", (0.12, 0.12, 0.13, 1), (0.30, 0.30, 0.32, 1))
+    _towel(_free(spec, "sponge", next(i)), "sponge", (0.95, 0.80, 0.20, 1), (0.10, 0.45, 0.15, 1))
     shapes = {
         "d_train_0": (CYL, (0.03, 0.045), (0.6, 0.6, 0.65, 1)),      # a tin
         "d_train_1": (BOX, (0.03, 0.04, 0.03), (0.4, 0.3, 0.6, 1)),  # a box

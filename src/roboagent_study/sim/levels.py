@@ -1,10 +1,14 @@
-"""Generalization levels as episode samplers (paper, "Generalization Axes").
+"""Generalization levels as episode samplers (paper, "Generalization Axes"), nested.
 
-train  the training distribution: the 10 training scenes, training pose jitter.
-L1     object poses / orientations and lighting beyond the training jitter.
-L2     unseen background textures + 2-4 unseen distractor objects.
-L3     held-out tasks (new object-skill combinations, objects of new appearance).
-L4     a kitchen never seen (other layout, textures and lighting); 3 tasks.
+Each level keeps every change of the one before it and adds its own (``LEVEL_CHANGES``):
+
+train  the training distribution: the 10 training scenes, training pose jitter and lighting.
+L1     object poses / orientations beyond the training jitter, and lighting beyond training.
+L2     L1's changes + unseen background textures + 2-4 unseen distractor objects.
+L3     L2's changes + new tasks: new object-skill combinations with objects of new appearance
+       (the held-out tasks; the plasticity task's object takes its L3 appearance).
+L4     a kitchen never seen (other layout, textures and lighting), with L1's pose and light
+       changes; 3 tasks.
 """
 
 from __future__ import annotations
@@ -12,14 +16,30 @@ from __future__ import annotations
 import numpy as np
 
 from .robot import HOME_QPOS
-from .scenes import L2_DISTRACTORS, L2_TABLES, L2_WALLS, SCENES, TRAIN_SCENES
+from .scenes import L2_DISTRACTORS, L2_TABLES, L2_WALLS, L3_RECOLOURS, SCENES, TRAIN_SCENES
 from .tasks import LEVELS, Task, activity_start
 from .world import KitchenWorld
 
-#: Pose-noise scale of each level (1.0 = training).
-JITTER = {"train": 1.0, "L1": 1.6, "L2": 1.0, "L3": 1.0, "L4": 1.0}
+#: What each level changes from the training distribution (each level nests the one before).
+LEVEL_CHANGES = {
+    "train": (),
+    "L1": ("poses", "lighting"),
+    "L2": ("poses", "lighting", "backgrounds", "distractors"),
+    "L3": ("poses", "lighting", "backgrounds", "distractors", "objects"),
+    "L4": ("poses", "lighting", "kitchen"),
+}
+#: Pose-noise scale of training and of the levels that change poses.
+TRAIN_JITTER, NEW_POSE_JITTER = 1.0, 1.6
+#: Key-light intensity scale and offset (m): training, and levels that change lighting.
+TRAIN_LIGHT_SCALE = (0.9, 1.1)
+NEW_LIGHT_SCALE, NEW_LIGHT_OFFSET = (0.55, 1.45), 0.4
 #: Table spots for distractors, clear of every task's workspace.
 DISTRACTOR_SPOTS = ((0.20, 0.30), (0.78, 0.02), (0.45, -0.62), (0.80, 0.45))
+
+
+def jitter(level: str) -> float:
+    """Pose-noise scale of ``level`` (1.0 = training)."""
+    return NEW_POSE_JITTER if "poses" in LEVEL_CHANGES[level] else TRAIN_JITTER
 
 
 def check_level(task: Task, level: str) -> None:
@@ -42,7 +62,7 @@ def sample_episode(world: KitchenWorld, task: Task, level: str, rng: np.random.G
     With ``activity``, the episode starts the whole activity (whose first task is ``task``).
     """
     check_level(task, level)
-    jitter = JITTER[level]
+    changes = LEVEL_CHANGES[level]
     if task.scene is not None:
         sc = SCENES[task.scene]
     elif scene is not None:
@@ -52,23 +72,26 @@ def sample_episode(world: KitchenWorld, task: Task, level: str, rng: np.random.G
     else:
         sc = TRAIN_SCENES[int(rng.integers(len(TRAIN_SCENES)))]
     table = wall = None
-    light_scale, light_offset = float(rng.uniform(0.9, 1.1)), (0.0, 0.0)
-    if level == "L1":
-        light_scale = float(rng.uniform(0.55, 1.45))
-        light_offset = tuple(rng.uniform(-0.4, 0.4, 2))
-    if level == "L2":
+    light_scale, light_offset = float(rng.uniform(*TRAIN_LIGHT_SCALE)), (0.0, 0.0)
+    if "lighting" in changes:
+        light_scale = float(rng.uniform(*NEW_LIGHT_SCALE))
+        light_offset = tuple(rng.uniform(-NEW_LIGHT_OFFSET, NEW_LIGHT_OFFSET, 2))
+    if "backgrounds" in changes:
         table, wall = str(rng.choice(L2_TABLES)), str(rng.choice(L2_WALLS))
     world.park_all()
     world.apply_scene(sc, table=table, wall=wall, light_scale=light_scale, light_offset=light_offset)
+    if "objects" in changes:
+        for obj, colours in L3_RECOLOURS.items():
+            world.recolour(obj, colours)
     q0 = np.asarray(HOME_QPOS) + rng.normal(0.0, 0.02, 7)
     world.reset_robot(q0, gripper=0.0)
     for joint in ("drawer_slide", "oven_door_hinge", "toaster_plunger"):
         world.set_joint(joint, 0.0)
     world.forward()
     setup = activity_start(activity) if activity else task.setup
-    state = setup(world, rng, jitter)
+    state = setup(world, rng, jitter(level))
     distractors = list(sc.distractors)
-    if level == "L2":
+    if "distractors" in changes:
         k = int(rng.integers(2, 5))
         distractors = list(rng.choice(L2_DISTRACTORS, size=k, replace=False))
     spots = rng.permutation(len(DISTRACTOR_SPOTS))

@@ -53,3 +53,16 @@ L4_SCENE = Scene("kitchen_l4", "new_table_stripes", "new_wall_purple", (0.55, 0.
                  {"cabinet": (0.02, 0.0), "oven": (-0.02, 0.0), "toaster": (0.0, 0.0)}, (), mirror=True)
 
 SCENES = {s.name: s for s in TRAIN_SCENES + (L4_SCENE,)}
+
+#: L3: objects of new appearance, in plain colour and material words (the augmentation prompt
+#: banks must share none of them). The toast is the plasticity task's object, seen in its
+#: training data: at L3 it takes the look ``L3_RECOLOURS`` gives it.
+L3_OBJECT_APPEARANCES = {
+    "banana": "a yellow banana with a brown tip",
+    "watermelon": "a red watermelon slice with a green rind",
+    "pot": "a black cast-iron pot",
+    "sponge": "a yellow foam sponge with a green scouring pad",
+    "toast": "a slice of dark rye bread",
+}
+#: Geom colours (RGBA) of the L3 look of objects that training shows in another look.
+L3_RECOLOURS = {"toast": {"toast_body": (0.30, 0.18, 0.10, 1.0), "toast_crust": (0.15, 0.08, 0.04, 1.0)}}

@@ -2,7 +2,7 @@
 
 Start states of tasks that begin mid-activity equal what the previous task of the activity
 leaves behind: an object held in the gripper (``grasp_start``), a drawer left open, a lid
-left on the table. ``jitter`` scales every pose noise (the level's, ``sim.levels.JITTER``).
+left on the table. ``jitter`` scales every pose noise (the level's, ``sim.levels.jitter``).
 """
 
 from __future__ import annotations
@@ -61,18 +61,18 @@ def grasp_start(world: KitchenWorld, obj: str, rng, jitter, lift: float = 0.10) 
     world.step(50)
 
 
-def _bowl_on_table(world, rng, jitter, center=(0.52, 0.0), tries: int = 20):
+def _bowl_on_table(world, rng, jitter, center=(0.52, 0.0), tries: int = 20, obj="bowl"):
     # Lug roughly towards the robot, as a person sets a bowl down, where the fingers that take it
     # by the lug clear the fixtures (a lug turned towards the cabinet put a finger on its top).
     for _ in range(tries):
-        world.place("bowl", table_spot(world, rng, jitter, center, (0.03, 0.04)), np.pi + noise(rng, jitter, 0.5))
+        world.place(obj, table_spot(world, rng, jitter, center, (0.03, 0.04)), np.pi + noise(rng, jitter, 0.5))
         world.forward()
-        if fingertips_clear(world, "bowl"):
+        if fingertips_clear(world, obj):
             return
 
 
-def _bowl_in_oven(world, rng, jitter):
-    world.place("bowl", oven_point(world, BOWL_IN_OVEN_X + noise(rng, jitter, 0.005), noise(rng, jitter, 0.015), OVEN_TRAY_Z),
+def _bowl_in_oven(world, rng, jitter, obj="bowl"):
+    world.place(obj, oven_point(world, BOWL_IN_OVEN_X + noise(rng, jitter, 0.005), noise(rng, jitter, 0.015), OVEN_TRAY_Z),
                 np.pi + noise(rng, jitter, 0.15))
 
 
@@ -142,18 +142,19 @@ def oven_setup(angle: float | str, bowl: str | None = None, towel_on_top=False, 
     return setup
 
 
-def bowl_setup(where: str, held: bool, oven_open=True, drawer_open=False):
+def bowl_setup(where: str, held: bool, oven_open=True, drawer_open=False, obj="bowl"):
+    """A bowl-shaped ``obj`` on the table or in the oven (optionally in hand), the oven open."""
     def setup(world, rng, jitter):
         set_door(world, OVEN_DOOR_OPEN - abs(noise(rng, jitter, 0.1)) if oven_open else 0.0)
         if drawer_open:   # opened away from the bowl (towards the robot's left), as in Stow Bowl
             set_drawer(world, DRAWER_TRAVEL - 0.01)
         if where == "table":
-            _bowl_on_table(world, rng, jitter)
+            _bowl_on_table(world, rng, jitter, obj=obj)
         else:
-            _bowl_in_oven(world, rng, jitter)
+            _bowl_in_oven(world, rng, jitter, obj=obj)
         state = record_start(world, {})
         if held:
-            grasp_start(world, "bowl", rng, jitter, lift=0.10 if where == "table" else 0.015)
+            grasp_start(world, obj, rng, jitter, lift=0.10 if where == "table" else 0.015)
         return state
     return setup
 
@@ -221,12 +222,13 @@ def cleaning_setup(held=None):
     return setup
 
 
-def wipe_setup(direction: int):
+def wipe_setup(direction: int, obj: str = "towel"):
+    """The towel-shaped ``obj`` in hand, taken from the oven's top."""
     def setup(world, rng, jitter):
-        world.place("towel", oven_point(world, -0.07 + noise(rng, jitter, 0.015), noise(rng, jitter, 0.04), OVEN_TOP_Z),
+        world.place(obj, oven_point(world, -0.07 + noise(rng, jitter, 0.015), noise(rng, jitter, 0.04), OVEN_TOP_Z),
                     np.pi / 2 + noise(rng, jitter, 0.3))
         state = record_start(world, {"wiped_at": [None] * WIPE_BINS})
-        grasp_start(world, "towel", rng, jitter)
+        grasp_start(world, obj, rng, jitter)
         return state
     return setup
 

@@ -77,7 +77,7 @@ def released(world, obj) -> bool:
             and world.obj_spin(obj) < OBJECT_REST_SPIN)
 
 
-def let_down(world, state, obj: str, drop: float = RELEASE_DROP) -> bool:
+def let_down(world, state, obj: str, drop: float = RELEASE_DROP, slide: float = RELEASE_SLIDE) -> bool:
     """Released and at rest where the hand let it go: set down, not dropped from height or thrown.
 
     Needs ``track_release(obj)`` as the task's update (an object never held was never placed).
@@ -86,7 +86,7 @@ def let_down(world, state, obj: str, drop: float = RELEASE_DROP) -> bool:
     if held_at is None or not released(world, obj):
         return False
     held_at, p = np.asarray(held_at), world.obj_pos(obj)
-    return held_at[2] - p[2] < drop and float(np.hypot(*(held_at[:2] - p[:2]))) < RELEASE_SLIDE
+    return held_at[2] - p[2] < drop and float(np.hypot(*(held_at[:2] - p[:2]))) < slide
 
 
 def on_table(obj: str):
@@ -108,10 +108,11 @@ def in_drawer(obj: str):
     return ok
 
 
-def in_oven(obj: str, points: tuple[str, ...]):
-    """The object's reference points are all inside the cavity, and it was set down on the tray."""
+def in_oven(obj: str, points: tuple[str, ...], slid: bool = False):
+    """The object's reference points are all inside the cavity, and it was set down on the tray
+    (``slid``: or let go low and pushed along the tray, as Slide-in does; never dropped)."""
     def ok(world, state):
-        if not let_down(world, state, obj):
+        if not let_down(world, state, obj, slide=np.inf if slid else RELEASE_SLIDE):
             return False
         return all(inside_oven_xy(world, world.site_pos(s), margin=0.005) for s in points) and \
             oven_frame(world, world.obj_pos(obj))[2] < OVEN_TRAY_Z + 0.02

@@ -97,7 +97,9 @@ def _task(name, skill, obj, instruction, horizon, setup, success, activities=(),
     return Task(name, skill, obj, instruction, tuple(activities), split, horizon, setup, success, **kw)
 
 
-_BOWL_POINTS = ("bowl_center", "bowl_grasp")
+def _points(obj: str) -> tuple[str, str]:
+    """The sites of a bowl-shaped object that must all be inside (or out of) the oven."""
+    return f"{obj}_center", f"{obj}_grasp"
 
 
 def _build_registry() -> dict[str, Task]:
@@ -161,9 +163,9 @@ def _build_registry() -> dict[str, Task]:
     t.append(_task("pick_bowl_table", "Pick", "bowl", "Pick bowl from the table", 25,
                    bowl_setup("table", held=False), picked("bowl"), ("heat_soup", "stow_bowl")))
     t.append(_task("slide_in_bowl", "Slide-in", "bowl", "Slide bowl into the oven", 35,
-                   bowl_setup("table", held=True), in_oven("bowl", _BOWL_POINTS), ("heat_soup",)))
+                   bowl_setup("table", held=True), in_oven("bowl", _points("bowl"), slid=True), ("heat_soup",)))
     t.append(_task("slide_out_bowl", "Slide-out", "bowl", "Slide bowl out of the oven", 35,
-                   bowl_setup("oven", held=True), out_of_oven("bowl", _BOWL_POINTS), ("serve_soup",)))
+                   bowl_setup("oven", held=True), out_of_oven("bowl", _points("bowl")), ("serve_soup",)))
     t.append(_task("place_bowl_drawer", "Place", "bowl", "Place bowl in the drawer", 30,
                    bowl_setup("table", held=True, oven_open=False, drawer_open=True), in_drawer("bowl"),
                    ("stow_bowl",), params={"target": "drawer"}))
@@ -200,12 +202,23 @@ def _build_registry() -> dict[str, Task]:
     t.append(_task("place_cup_drawer", "Place", "cup", "Place cup in the drawer", 30,
                    table_object_setup("cup", held=True, drawer_open=True), in_drawer("cup"),
                    params={"target": "drawer"}))
-    # Held-out (L3): new object-skill combinations with objects of new appearance.
+    # Held-out (L3): new object-skill combinations with objects of new appearance
+    # (sim.scenes.L3_OBJECT_APPEARANCES): 9 tasks over 5 skills.
     for obj, word in (("banana", "banana"), ("watermelon", "watermelon slice")):
         t.append(_task(f"pick_{obj}_drawer", "Pick", obj, f"Pick {word} from the drawer", 25,
                        drawer_item_setup(obj, held=False), picked(obj), split="L3"))
         t.append(_task(f"place_{obj}_table", "Place", obj, f"Place {word} on the table", 25,
                        drawer_item_setup(obj, held=True), on_table(obj), split="L3", params={"target": "table"}))
+    t.append(_task("pick_pot_table", "Pick", "pot", "Pick pot from the table", 25,
+                   bowl_setup("table", held=False, obj="pot"), picked("pot"), split="L3"))
+    t.append(_task("slide_in_pot", "Slide-in", "pot", "Slide pot into the oven", 35,
+                   bowl_setup("table", held=True, obj="pot"), in_oven("pot", _points("pot"), slid=True), split="L3"))
+    t.append(_task("slide_out_pot", "Slide-out", "pot", "Slide pot out of the oven", 35,
+                   bowl_setup("oven", held=True, obj="pot"), out_of_oven("pot", _points("pot")), split="L3"))
+    for d, side, words in ((1, "r2l", "from right to left"), (-1, "l2r", "from left to right")):
+        t.append(_task(f"wipe_counter_sponge_{side}", "Wipe", "sponge", f"Wipe counter with the sponge {words}", 35,
+                       wipe_setup(d, "sponge"), wiped(d), split="L3", update=track_wipe("sponge"),
+                       params={"direction": d}))
     # L4: training tasks in a kitchen never seen.
     for base in ("flap_open_oven", "slide_open_drawer", "pick_butter_drawer"):
         b = next(x for x in t if x.name == base)

@@ -53,6 +53,7 @@ class KitchenWorld:
         self._finger_bodies = np.array([self.ids.body("panda0_leftfinger"), self.ids.body("panda0_rightfinger")])
         self._geom_contype = m.geom_contype.copy()
         self._geom_conaff = m.geom_conaffinity.copy()
+        self._geom_rgba = m.geom_rgba.copy()
         self._park_qpos = {o: m.qpos0[a:a + 7].copy() for o, a in self._obj_qadr.items()}
         self._fixture_body = {f: self.ids.body(f) for f in FIXTURES}
         self._fixture_pos0 = {f: m.body_pos[b].copy() for f, b in self._fixture_body.items()}
@@ -74,8 +75,10 @@ class KitchenWorld:
     # --- scene ----------------------------------------------------------------------------
     def apply_scene(self, scene: Scene, table: str | None = None, wall: str | None = None,
                     light_scale: float = 1.0, light_offset=(0.0, 0.0)) -> None:
-        """Materials, lighting and fixture placement of ``scene`` (optionally overridden)."""
+        """Materials, lighting and fixture placement of ``scene`` (optionally overridden); every
+        object in its own colours."""
         m = self.model
+        m.geom_rgba[:] = self._geom_rgba
         m.geom_matid[self._geom["table"]] = self.ids.material(table or scene.table)
         for g in ("wall", "wall_side"):
             m.geom_matid[self._geom[g]] = self.ids.material(wall or scene.wall)
@@ -95,6 +98,16 @@ class KitchenWorld:
         """Move a fixture from where the scene put it (a start-state variation; the next
         ``apply_scene`` puts it back)."""
         self.model.body_pos[self._fixture_body[name]] += np.array([dx, dy, 0.0])
+
+    def recolour(self, obj: str, colours: dict) -> None:
+        """Give ``obj``'s geoms new colours (``{geom name: rgba}``) until the next ``apply_scene``."""
+        if obj not in self._obj_body:
+            raise ValueError(f"unknown object {obj!r}; objects are {list(OBJECTS)}")
+        for geom, rgba in colours.items():
+            g = self.ids.geom(geom)
+            if g < 0 or self.model.geom_bodyid[g] != self._obj_body[obj]:
+                raise ValueError(f"{geom!r} is not a geom of {obj!r}")
+            self.model.geom_rgba[g] = rgba
 
     def fixture_pos(self, name: str) -> np.ndarray:
         return self.model.body_pos[self._fixture_body[name]].copy()
