@@ -28,6 +28,8 @@ def level_for(task_name: str, level: str) -> str:
         return "L3"
     if split == "L4":
         return "L4"
+    if level == "L3" and split == "plasticity":   # the new task has its own L3 variant
+        return "L3"
     if level in ("L3", "L4"):
         return "L1"
     return level
