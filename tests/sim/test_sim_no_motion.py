@@ -54,3 +54,23 @@ def _own_level(task):
 def test_standing_still_solves_no_task(world, name):
     task = TASKS[name]
     assert not hold_rollout(world, task, _own_level(task), 0)
+
+
+def _task_layout(world):
+    """What a task's setup laid out: its objects' poses, the fixtures' joints and places."""
+    objects = [np.concatenate([world.obj_pos(o), world.obj_quat(o)]) for o in sorted(world.placed)
+               if not o.startswith("d_")]   # (distractors are the level's, not the task's)
+    joints = [world.joint(j) for j in ("drawer_slide", "oven_door_hinge", "toaster_plunger")]
+    fixtures = [world.fixture_pos(f) for f in ("cabinet", "oven", "toaster")]
+    return np.concatenate([*objects, joints, *fixtures]) if objects else np.concatenate([joints, *fixtures])
+
+
+@pytest.mark.parametrize("name", list(TASKS))
+def test_every_task_draws_its_start(world, name):
+    task = TASKS[name]
+    scene = task.scene or "scene_1"   # the same scene: only the task's own draws differ
+    layouts = []
+    for seed in (0, 1):
+        sample_episode(world, task, _own_level(task), np.random.default_rng(seed), scene=scene)
+        layouts.append(_task_layout(world))
+    assert not np.allclose(*layouts, atol=1e-3), f"{name} starts the same way for every seed"

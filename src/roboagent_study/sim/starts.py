@@ -91,9 +91,12 @@ def drawer_setup(q0: float | str, context=(), butter=False, direction=None, bowl
     ``direction`` (the side a generic "open" goes, drawn when None) is kept in the state.
     """
     def setup(world, rng, jitter):
-        q = q0
-        if q == "open":
+        if q0 == "open":
             q = float(rng.choice([-1, 1])) * (DRAWER_TRAVEL - 0.01 - abs(noise(rng, jitter, 0.02)))
+        elif q0 == 0.0:   # shut, or left ajar by up to a centimetre
+            q = noise(rng, jitter, 0.01)
+        else:             # left open, not always all the way
+            q = q0 - np.sign(q0) * abs(noise(rng, jitter, 0.02))
         set_drawer(world, q)
         state = {"direction": int(direction if direction is not None else rng.choice([-1, 1]))}
         if butter:
