@@ -62,7 +62,8 @@ class Task:
     horizon: steps (5 Hz) an evaluation rollout gets.
     setup: ``(world, rng, jitter) -> state`` places everything; ``jitter`` scales pose noise.
     success: ``(world, state) -> bool`` from simulator state.
-    update: optional ``(world, state) -> None`` run after every step (e.g. wiped area).
+    update: optional ``(world, state) -> None`` run after every step (the wiped area; where a
+        placing skill's hand let its object go, ``PLACING_SKILLS``).
     params: what the expert needs to know (direction, target region, ...).
     scene: a fixed scene name (the L4 kitchen) or None for the level's scene sampler.
     """
