@@ -10,9 +10,9 @@ from typing import Iterator
 
 import numpy as np
 
-from ..sim.kitchen import FINGERTIP_DEPTH, GRASPS, OVEN_HALF, WIPE_HALF, shape
 from ..sim.geometry import (BOWL_IN_OVEN_X, OVEN_FRONT, OVEN_TOP_Z, OVEN_TRAY_Z, TOAST_IN_OVEN_X, container_rim,
                             drawer_exposed_spot, free_table_spot, grasp_point, inside_oven_xy, oven_frame, oven_point)
+from ..sim.kitchen import FINGERTIP_DEPTH, GRASPS, OVEN_HALF, WIPE_HALF, shape
 from ..sim.tasks import Task
 from .base import ExpertContext, Grip, Hold, Move, Path
 
