@@ -69,7 +69,7 @@ def slide_drawer(ctx: ExpertContext, direction: int, close: bool) -> Iterator:
     q = w.joint("drawer_slide")
     if close:
         direction = -int(np.sign(q)) or 1
-        travel = -q
+        travel = -q + direction * 0.005   # a little past shut: the hand's give left it 3 mm open
     else:
         # "Slide open drawer" (no direction): the side the start state prepared, else either
         direction = direction or ctx.state.get("direction") or (1 if ctx.style.side > 0 else -1)
