@@ -162,6 +162,8 @@ def bowl_setup(where: str, held: bool, oven_open=True, drawer_open=False, obj="b
     return setup
 
 
+#: Half width of the jar's lid (m; kitchen's jar_lid plate).
+JAR_LID_HALF = 0.064
 #: Height of a lid's origin lying on the table (m).
 LID_REST_Z = 0.009
 
@@ -169,6 +171,8 @@ LID_REST_Z = 0.009
 def _jar_and_mug(world, rng, jitter, jar_lid_on=True, mug_lid_on=False, teabag="jar", lid_on_table=None,
                  mug=True):
     jar = table_spot(world, rng, jitter, (0.38, 0.12), (0.015, 0.015))
+    # its lid clear of the drawer's front: a lid touching it caught on it and slipped from the hand
+    jar[0] = min(jar[0], world.fixture_pos("cabinet")[0] - DRAWER_HALF[0] - JAR_LID_HALF - 0.004)
     world.place("jar", jar, noise(rng, jitter, 0.3))
     if mug:
         for _ in range(20):   # clear of the oven: the wrist reaching into the mug must not hit its door
