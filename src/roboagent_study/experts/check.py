@@ -12,7 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..sim.levels import check_level, sample_episode
-from ..sim.tasks import ACTIVITIES, TASKS, get_task, record_start
+from ..sim.starts import record_start
+from ..sim.tasks import ACTIVITIES, TASKS, get_task
 from ..sim.world import KitchenWorld
 from . import make_expert
 
@@ -27,6 +28,8 @@ def level_for(task_name: str, level: str) -> str:
         return "L3"
     if split == "L4":
         return "L4"
+    if level == "L3" and split == "plasticity":   # the new task has its own L3 variant
+        return "L3"
     if level in ("L3", "L4"):
         return "L1"
     return level

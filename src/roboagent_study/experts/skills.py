@@ -10,9 +10,10 @@ from typing import Iterator
 
 import numpy as np
 
-from ..sim.kitchen import FINGERTIP_DEPTH, GRASPS, OVEN_HALF, WIPE_HALF
-from ..sim.tasks import (BOWL_IN_OVEN_X, OVEN_FRONT, free_table_spot, TOAST_IN_OVEN_X, inside_oven_xy, OVEN_TOP_Z, OVEN_TRAY_Z, Task, container_rim, drawer_exposed_spot,
-                         oven_frame, oven_point)
+from ..sim.geometry import (BOWL_IN_OVEN_X, OVEN_FRONT, OVEN_TOP_Z, OVEN_TRAY_Z, TOAST_IN_OVEN_X, container_rim,
+                            drawer_exposed_spot, free_table_spot, grasp_point, inside_oven_xy, oven_frame, oven_point)
+from ..sim.kitchen import FINGERTIP_DEPTH, GRASPS, OVEN_HALF, WIPE_HALF, shape
+from ..sim.tasks import Task
 from .base import ExpertContext, Grip, Hold, Move, Path
 
 CLOSED, OPEN = 1.0, 0.0
@@ -68,7 +69,7 @@ def slide_drawer(ctx: ExpertContext, direction: int, close: bool) -> Iterator:
     q = w.joint("drawer_slide")
     if close:
         direction = -int(np.sign(q)) or 1
-        travel = -q
+        travel = -q + direction * 0.005   # a little past shut: the hand's give left it 3 mm open
     else:
         # "Slide open drawer" (no direction): the side the start state prepared, else either
         direction = direction or ctx.state.get("direction") or (1 if ctx.style.side > 0 else -1)
@@ -121,7 +122,9 @@ def plunge(ctx: ExpertContext) -> Iterator:
     w = ctx.world
     top = w.site_pos("toaster_lever")
     yaw = 0.0
-    above = top + UP * FINGERTIP_DEPTH + _jit(ctx)
+    # on the lever's front half: its rear half lies 1.5 cm from the toaster's top edge, which a
+    # fingertip catches on
+    above = top + UP * FINGERTIP_DEPTH + np.array([-0.01, 0.0, 0.0]) + _jit(ctx)
     yield from transit(ctx, above + UP * ctx.style.approach, yaw, CLOSED, speed=0.25)  # above the lever
     yield Move(above + UP * 0.005, yaw, CLOSED, 0.1)                   # fingertips on it
     yield Move(above - UP * 0.052, yaw, CLOSED, 0.08)                  # press it down
@@ -133,7 +136,7 @@ def plunge(ctx: ExpertContext) -> Iterator:
 def grasp_pose(ctx: ExpertContext, obj: str) -> tuple[np.ndarray, float, float]:
     """Where the end-effector site goes to hold ``obj``: (position, yaw, pitch)."""
     w = ctx.world
-    site, pitch, yaw_off = GRASPS[obj]
+    _, pitch, yaw_off = GRASPS[obj]
     yaw = w.obj_yaw(obj) + yaw_off
     if pitch == 0.0 and ctx.style.flip:   # symmetric grasp: either way round
         yaw += np.pi
@@ -142,11 +145,7 @@ def grasp_pose(ctx: ExpertContext, obj: str) -> tuple[np.ndarray, float, float]:
         cur = _ee_yaw(ctx)
         if abs(wrap(yaw + np.pi - cur)) < abs(wrap(yaw - cur)) and not ctx.style.flip:
             yaw = wrap(yaw + np.pi)
-    pos = w.site_pos(site)
-    base = w.obj_pos(obj)[2]
-    # the fingertips must stay above the surface the object rests on
-    pos[2] = max(pos[2], base + FINGERTIP_DEPTH * np.cos(pitch) + 0.004)
-    return pos, yaw, pitch
+    return grasp_point(w, obj), yaw, pitch
 
 
 def pick(ctx: ExpertContext, obj: str, lift: float = 0.10, opening: float = OPEN,
@@ -196,7 +195,7 @@ def place(ctx: ExpertContext, obj: str, target_base: np.ndarray, drop: float = 0
     down[2] = max(down[2], target_base[2] + FINGERTIP_DEPTH * np.cos(pitch) + 0.004)
     above = above + _jit(ctx)
     # a bowl held by its lug swings: carry it gently
-    yield from transit(ctx, above, yaw, CLOSED, pitch, speed=0.13 if obj == "bowl" else 0.2)  # over the target
+    yield from transit(ctx, above, yaw, CLOSED, pitch, speed=0.13 if shape(obj) == "bowl" else 0.2)  # over the target
     yield Move(down, yaw, CLOSED, 0.08, pitch)                # lower until it touches
     yield Grip(OPEN, 2)                                       # release
     yield Move(down - _axis(yaw, pitch) * 0.06 + UP * 0.04, yaw, OPEN, 0.15, pitch)  # back off
@@ -217,11 +216,11 @@ def place_in_drawer(ctx, obj) -> Iterator:
     w = ctx.world
     spot = drawer_exposed_spot(w, w.joint("drawer_slide"), ctx.rng, 0.5)
     yaw = None
-    if obj == "bowl":
+    if shape(obj) == "bowl":
         # The lug must point out of the tray (+x is the rear), within BOWL_LUG_TOLERANCE of
         # straight out: turning a bowl held at an angle all the way round while carrying it to
         # the far drawer pins the wrist at its limit and the arm swings onto another branch.
-        off = wrap(w.obj_yaw("bowl") - np.pi)
+        off = wrap(w.obj_yaw(obj) - np.pi)
         yaw = np.pi + float(np.clip(off, -BOWL_LUG_TOLERANCE, BOWL_LUG_TOLERANCE))
     yield from place(ctx, obj, spot, target_obj_yaw=yaw, approach_height=0.08)
 
@@ -245,8 +244,9 @@ def slide_in(ctx: ExpertContext, obj: str = "bowl") -> Iterator:
     """Carry the object in through the oven's opening at tray height, set it down, back out."""
     w = ctx.world
     pitch = GRASPS[obj][1]
-    obj_yaw = np.pi if obj == "bowl" else 0.0     # the bowl's lug / the toast's end to the front
-    depth = BOWL_IN_OVEN_X if obj == "bowl" else TOAST_IN_OVEN_X
+    bowl = shape(obj) == "bowl"
+    obj_yaw = np.pi if bowl else 0.0     # the bowl's lug / the toast's end to the front
+    depth = BOWL_IN_OVEN_X if bowl else TOAST_IN_OVEN_X
     inside = oven_point(w, depth, 0.0, OVEN_TRAY_Z + 0.004) + _jit(ctx) * np.array([0.5, 1, 0])
     front = oven_point(w, OVEN_FRONT - 0.12, inside[1] - w.fixture_pos("oven")[1], OVEN_TRAY_Z + 0.02)
     ee_front, yaw = carry_pose(ctx, obj, front + UP * 0.03, obj_yaw)
@@ -278,12 +278,12 @@ def slide_out(ctx: ExpertContext, obj: str = "bowl") -> Iterator:
     yield from place(ctx, obj, spot, approach_height=0.06)
 
 
-def wipe(ctx: ExpertContext, direction: int) -> Iterator:
+def wipe(ctx: ExpertContext, direction: int, obj: str = "towel") -> Iterator:
     w = ctx.world
     area = w.site_pos("wipe_area")
     start = area + np.array([0, -direction * (WIPE_HALF[1] - 0.005), 0.0]) + _jit(ctx) * np.array([1, 0, 0])
     end = area + np.array([0, direction * (WIPE_HALF[1] - 0.005), 0.0])
-    ee_above, yaw = carry_pose(ctx, "towel", start + UP * 0.05, None)
+    ee_above, yaw = carry_pose(ctx, obj, start + UP * 0.05, None)
     offset = ee_above - (start + UP * 0.05)
     yield from transit(ctx, ee_above, yaw, CLOSED)                          # above the area's start
     yield Move(start + offset - UP * 0.004, yaw, CLOSED, 0.08)              # towel onto the counter
@@ -326,5 +326,5 @@ def plan_for(task: Task):
     if s == "Slide-out":
         return lambda ctx: slide_out(ctx, o)
     if s == "Wipe":
-        return lambda ctx: wipe(ctx, p["direction"])
+        return lambda ctx: wipe(ctx, p["direction"], o)
     raise ValueError(f"no expert plan for task {task.name!r} (skill {s!r}, params {p})")

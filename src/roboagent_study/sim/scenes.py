@@ -55,8 +55,20 @@ L4_SCENE = Scene("kitchen_l4", "new_table_stripes", "new_wall_purple", (0.55, 0.
 
 SCENES = {s.name: s for s in TRAIN_SCENES + (L4_SCENE,)}
 
-#: The objects of new appearance that only the L3 tasks use (``tasks._build_registry``).
-L3_OBJECTS = ("banana", "watermelon")
+#: L3: objects of new appearance, in plain colour and material words (the augmentation prompt
+#: banks must share none of them). The toast is the plasticity task's object, seen in its
+#: training data: at L3 it takes the look ``L3_RECOLOURS`` gives it.
+L3_OBJECT_APPEARANCES = {
+    "banana": "a yellow banana with a brown tip",
+    "watermelon": "a red watermelon slice with a green rind",
+    "pot": "a black cast-iron pot",
+    "sponge": "a yellow foam sponge with a green scouring pad",
+    "toast": "a slice of dark rye bread",
+}
+#: Geom colours (RGBA) of the L3 look of objects that training shows in another look.
+L3_RECOLOURS = {"toast": {"toast_body": (0.30, 0.18, 0.10, 1.0), "toast_crust": (0.15, 0.08, 0.04, 1.0)}}
+#: The objects of new appearance that only the L3 tasks (and the plasticity task at L3) show.
+L3_OBJECTS = tuple(L3_OBJECT_APPEARANCES)
 
 #: Each held-out look in words: its colours, pattern and material, as a person would name them
 #: (``kitchen.SURFACE_MATERIALS`` and ``kitchen._add_objects`` build them). The augmentation's
@@ -73,8 +85,7 @@ APPEARANCE = {
     "d_new_1": "a blue bottle",
     "d_new_2": "a pink brick",
     "d_new_3": "a cyan pill box",
-    "banana": "a yellow banana fruit",
-    "watermelon": "a red watermelon slice fruit with a green rind",
+    **L3_OBJECT_APPEARANCES,
 }
 
 
