@@ -17,8 +17,8 @@ import pytest
 from roboagent_study.augment.config import DEFAULT_OBJECT_PROMPTS, DEFAULT_PROMPTS
 from roboagent_study.augment.inpaint import COLOURS, MATERIALS, parse_prompt
 from roboagent_study.sim.kitchen import SURFACE_MATERIALS
-from roboagent_study.sim.scenes import APPEARANCE, L2_DISTRACTORS, L2_TABLES, L2_WALLS, L3_OBJECTS, L4_SCENE, \
-    held_out_appearance
+from roboagent_study.sim.scenes import APPEARANCE, L2_DISTRACTORS, L2_TABLES, L2_WALLS, L3_OBJECTS, L3_RECOLOURS, \
+    L4_SCENE, held_out_appearance
 
 #: Colour words by family: a held-out colour rules out its whole family ("crimson" is a red).
 COLOUR_FAMILIES = {
@@ -120,7 +120,8 @@ def test_held_out_words_name_the_colours_the_simulator_shows():
         size = m.geom_rbound[geoms] ** 3   # bounding-sphere volume, up to a constant
         for g, v in zip(geoms, size):
             if v >= 0.2 * size.max():  # a tip or a tag is a detail
-                rgb = tuple(m.geom_rgba[g][:3])
+                # an object training shows in another look takes its L3 colours at L3
+                rgb = tuple(L3_RECOLOURS.get(name, {}).get(m.geom(g).name, m.geom_rgba[g])[:3])
                 assert _nearest_family(rgb) in _described_families(name), (name, m.geom(g).name, rgb)
 
 

@@ -444,7 +444,7 @@ def _add_objects(spec: mujoco.MjSpec) -> None:
     _site(b, "toast_center", (0, 0, 0))
     _site(b, "toast_grasp", (-0.026, 0, 0.048))  # held by its rear end
     # L3 appearances of training shapes (sim.scenes.L3_OBJECT_APPEARANCES says what they look like)
-    _bowl(_free(spec, "pot", next(i)), "pot", (0.12, 0.12, 0.13, 1), (0.30, 0.30, 0.32, 1))
+    _bowl(_free(spec, "pot", next(i)), "pot", (0.16, 0.40, 0.12, 1), (0.12, 0.30, 0.08, 1))
     _towel(_free(spec, "sponge", next(i)), "sponge", (0.95, 0.80, 0.20, 1), (0.10, 0.45, 0.15, 1))
     shapes = {
         "d_train_0": (CYL, (0.03, 0.045), (0.6, 0.6, 0.65, 1)),      # a tin

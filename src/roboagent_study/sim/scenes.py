@@ -57,16 +57,17 @@ SCENES = {s.name: s for s in TRAIN_SCENES + (L4_SCENE,)}
 
 #: L3: objects of new appearance, in plain colour and material words (the augmentation prompt
 #: banks must share none of them). The toast is the plasticity task's object, seen in its
-#: training data: at L3 it takes the look ``L3_RECOLOURS`` gives it.
+#: training data: at L3 it takes the look ``L3_RECOLOURS`` gives it. Their colours are families the
+#: L2 looks already hold out, so the prompt banks keep black, brown, grey and beige.
 L3_OBJECT_APPEARANCES = {
-    "banana": "a yellow banana with a brown tip",
+    "banana": "a yellow banana",
     "watermelon": "a red watermelon slice with a green rind",
-    "pot": "a black cast-iron pot",
+    "pot": "a green enamel pot",
     "sponge": "a yellow foam sponge with a green scouring pad",
-    "toast": "a slice of dark rye bread",
+    "toast": "a slice of purple ube bread",
 }
 #: Geom colours (RGBA) of the L3 look of objects that training shows in another look.
-L3_RECOLOURS = {"toast": {"toast_body": (0.30, 0.18, 0.10, 1.0), "toast_crust": (0.15, 0.08, 0.04, 1.0)}}
+L3_RECOLOURS = {"toast": {"toast_body": (0.45, 0.22, 0.52, 1.0), "toast_crust": (0.40, 0.15, 0.45, 1.0)}}
 #: The objects of new appearance that only the L3 tasks (and the plasticity task at L3) show.
 L3_OBJECTS = tuple(L3_OBJECT_APPEARANCES)
 
