@@ -2,9 +2,69 @@
 # scale=smoke` (or any key=value) reruns what a change affects. Data sets and checkpoints go
 # to DVC's cache; figures, tables, metrics and the report under results/ are committed.
 plots:
-  - results/training:           # one CSV per training run: <run>_metrics.csv
+  # One line per training run (every run of runs, plasticity_runs, finetune_runs: a test checks),
+  # from the curves the train stages write (results/training/<run>_metrics.csv). Validation runs
+  # once an epoch (a few points a run here), so the validation plots draw points; the training
+  # loss, logged every 50 steps, draws the lines.
+  - val_loss_by_step:
+      title: Validation loss against optimiser step, one colour per run
+      template: scatter
       x: step
-      y: val_loss
+      y: &val_loss
+        results/training/mt_act_metrics.csv: val_loss
+        results/training/mt_act_noaug_metrics.csv: val_loss
+        results/training/vil_metrics.csv: val_loss
+        results/training/cacti_metrics.csv: val_loss
+        results/training/rt1_metrics.csv: val_loss
+        results/training/bet_metrics.csv: val_loss
+        results/training/abl_base_metrics.csv: val_loss
+        results/training/abl_film_off_metrics.csv: val_loss
+        results/training/abl_chunk10_metrics.csv: val_loss
+        results/training/abl_chunk40_metrics.csv: val_loss
+        results/training/abl_aug0_metrics.csv: val_loss
+        results/training/abl_aug1_metrics.csv: val_loss
+        results/training/sta_flap_open_oven_metrics.csv: val_loss
+        results/training/sta_pick_bowl_table_metrics.csv: val_loss
+        results/training/sta_slide_in_bowl_metrics.csv: val_loss
+        results/training/sta_flap_close_oven_metrics.csv: val_loss
+        results/training/heat_soup_multi_metrics.csv: val_loss
+        results/training/sta_place_toast_oven_metrics.csv: val_loss
+        results/training/mt_act_plastic_metrics.csv: val_loss
+  - val_loss_by_samples:
+      title: Validation loss against training samples seen, one colour per run
+      template: scatter
+      x: samples_seen
+      y: *val_loss
+  - train_loss_by_step:
+      title: Training loss against optimiser step, one line per run
+      template: linear
+      x: step
+      y:
+        results/training/mt_act_metrics.csv: train_loss
+        results/training/mt_act_noaug_metrics.csv: train_loss
+        results/training/vil_metrics.csv: train_loss
+        results/training/cacti_metrics.csv: train_loss
+        results/training/rt1_metrics.csv: train_loss
+        results/training/bet_metrics.csv: train_loss
+        results/training/abl_base_metrics.csv: train_loss
+        results/training/abl_film_off_metrics.csv: train_loss
+        results/training/abl_chunk10_metrics.csv: train_loss
+        results/training/abl_chunk40_metrics.csv: train_loss
+        results/training/abl_aug0_metrics.csv: train_loss
+        results/training/abl_aug1_metrics.csv: train_loss
+        results/training/sta_flap_open_oven_metrics.csv: train_loss
+        results/training/sta_pick_bowl_table_metrics.csv: train_loss
+        results/training/sta_slide_in_bowl_metrics.csv: train_loss
+        results/training/sta_flap_close_oven_metrics.csv: train_loss
+        results/training/heat_soup_multi_metrics.csv: train_loss
+        results/training/sta_place_toast_oven_metrics.csv: train_loss
+        results/training/mt_act_plastic_metrics.csv: train_loss
+  - success_by_training_time:   # the report's table: the universal policy's weights at 4, 10, 16 min
+      title: L1 success against training time (minutes)
+      template: linear
+      x: value
+      y:
+        results/tables/training_time.csv: success_rate
 
 stages:
   collect:
@@ -63,8 +123,10 @@ stages:
           cache: false
       - results/augmentation/rows.json:
           cache: false
+      - results/augmentation/details.json:   # per camera, per task, the run's record, the config
+          cache: false
       - results/augmentation/gallery.npz
-    metrics:
+    metrics:                    # the headline numbers only (scalars); the rest in details.json
       - results/augmentation/metrics.json:
           cache: false
 
@@ -107,7 +169,7 @@ stages:
     do:
       cmd: >-
         roboagent-study train --from-params ${key} --run-dir runs/${key}
-        && mkdir -p results/training && cp runs/${key}/metrics.csv results/training/${key}_metrics.csv
+        && roboagent-study train-summary ${key} --metrics runs/${key}/metrics.csv --out results/training
       deps:
         - data/roboset_sim
         - data/augmented
@@ -132,13 +194,16 @@ stages:
         - runs/${key}
         - results/training/${key}_metrics.csv:
             cache: false
+      metrics:                  # final validation loss, samples seen, steps, wall seconds
+        - results/training/${key}_summary.json:
+            cache: false
 
   train_plasticity:
     foreach: ${plasticity_runs}
     do:
       cmd: >-
         roboagent-study train --from-params ${key} --run-dir runs/${key}
-        && mkdir -p results/training && cp runs/${key}/metrics.csv results/training/${key}_metrics.csv
+        && roboagent-study train-summary ${key} --metrics runs/${key}/metrics.csv --out results/training
       deps:
         - data/plasticity
         - data/plasticity_aug
@@ -160,13 +225,16 @@ stages:
         - runs/${key}
         - results/training/${key}_metrics.csv:
             cache: false
+      metrics:                  # final validation loss, samples seen, steps, wall seconds
+        - results/training/${key}_summary.json:
+            cache: false
 
   finetune:
     foreach: ${finetune_runs}
     do:
       cmd: >-
         roboagent-study train --from-params ${key} --run-dir runs/${key}
-        && mkdir -p results/training && cp runs/${key}/metrics.csv results/training/${key}_metrics.csv
+        && roboagent-study train-summary ${key} --metrics runs/${key}/metrics.csv --out results/training
       deps:
         - runs/${item.init_from}
         - data/roboset_sim
@@ -194,6 +262,9 @@ stages:
         - runs/${key}
         - results/training/${key}_metrics.csv:
             cache: false
+      metrics:                  # final validation loss, samples seen, steps, wall seconds
+        - results/training/${key}_summary.json:
+            cache: false
 
   eval:
     foreach: ${evals}
@@ -218,8 +289,10 @@ stages:
             cache: false
         - results/evaluation/${key}/eval_config.json:
             cache: false
+        - results/evaluation/${key}/tables.json:   # per level, condition, task, activity
+            cache: false
         - results/evaluation/${key}/videos
-      metrics:
+      metrics:                  # success, 95% interval, episodes per level (and condition)
         - results/evaluation/${key}/summary.json:
             cache: false
 
@@ -261,6 +334,7 @@ stages:
       - results/training
       - results/search
       - results/augmentation/metrics.json
+      - results/augmentation/details.json
       - results/dataset
       - notebooks/05_report.py
       - src/roboagent_study/analysis

@@ -44,7 +44,7 @@ from roboagent_study.analysis.augmentation_figs import fig_augmentation, fig_mas
 from roboagent_study.augment.config import AugmentConfig
 from roboagent_study.augment.gallery import make_gallery, save_gallery
 from roboagent_study.augment.measure import record_episode
-from roboagent_study.augment.metrics import jsonable, measure_trial, summarise, summarise_by
+from roboagent_study.augment.metrics import jsonable, measure_trial, split_headline, summarise, summarise_by
 from roboagent_study.augment.pipeline import make_backends
 from roboagent_study.augment.runner import augment_dataset, throughput
 from roboagent_study.data.roboset import iter_trials, write_trials
@@ -95,7 +95,9 @@ print(f"{frames_now} augmented frames in {len(copies)} files; {speed['frames_per
 metrics = {**measured, "per_task": per_task, "dataset_run": run.to_dict(), "dataset_throughput": speed,
            "dataset_frames_per_s": speed["frames_per_s"], "dataset_frames": frames_now,
            "dataset_files": len(copies), "dataset_minutes": round(minutes, 2), "config": cfg.to_dict()}
-(results / "metrics.json").write_text(json.dumps(jsonable(metrics), indent=1))
+headline, details = split_headline(metrics)   # DVC shows metrics.json: its scalars only
+(results / "metrics.json").write_text(json.dumps(jsonable(headline), indent=1))
+(results / "details.json").write_text(json.dumps(jsonable(details), indent=1))
 
 # %% [markdown]
 # ## The augmentation figure: (a) the scene around the robot changing, (b) the interaction object

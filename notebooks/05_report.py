@@ -34,7 +34,7 @@ tables["search"] = study.search_table(out / "search")
 plasticity = params.get("plasticity") or {}
 tables["run_times"] = study.stage_times(
     training, study.load_eval_timings(out / "evaluation"),
-    study.read_json(Path(params["augment"]["results"]) / "metrics.json"),
+    study.read_json(Path(params["augment"]["results"]) / "details.json"),   # its `dataset_run`
     study.read_json(Path(params["collect"]["out"]) / "collect_summary.json"),
     extra=[*study.plasticity_times(study.read_json(Path(plasticity["collect"]["out"]) / "collect_summary.json"),
                                    study.read_json(Path(plasticity["augment"]["out"]) / "augment_log.json")),

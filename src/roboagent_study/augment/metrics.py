@@ -159,3 +159,12 @@ def jsonable(obj):
     if isinstance(obj, float) and not np.isfinite(obj):
         return None
     return obj
+
+
+def split_headline(metrics: dict) -> tuple[dict, dict]:
+    """(headline, details) of the augment stage's results: the top-level scalars (mask IoUs,
+    preservation, temporal consistency, frames/s, the dataset's size and speed) for
+    ``metrics.json``, the DVC metrics; everything nested (per camera, per task, the run's record,
+    the config) for ``details.json``, which DVC does not show: hundreds of columns otherwise."""
+    headline = {k: v for k, v in metrics.items() if v is None or isinstance(v, (bool, int, float, np.generic))}
+    return headline, {k: v for k, v in metrics.items() if k not in headline}

@@ -142,3 +142,25 @@ def add_commands(subparsers) -> None:
     )
     add_evaluate_arguments(parser)
     parser.set_defaults(handler=_evaluate)
+    add_summary_command(subparsers)
+
+
+def _eval_summary(args: argparse.Namespace) -> int:
+    from .summary import rewrite_summaries
+
+    for folder in args.folders:
+        metrics, tables = rewrite_summaries(folder)
+        print(f"{folder}: {metrics.name}, {tables.name}")
+    return 0
+
+
+def add_summary_command(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "eval-summary",
+        help="rewrite evaluations' summary.json (DVC metrics) and tables.json from their episodes.csv",
+        description="Recompute each results folder's summary.json (success, 95%% Wilson interval and "
+                    "episodes per level, and per condition where there are several) and tables.json "
+                    "(per task, per activity) from the per-episode rows already there.",
+    )
+    parser.add_argument("folders", nargs="+", metavar="FOLDER", help="results folders, e.g. results/evaluation/*")
+    parser.set_defaults(handler=_eval_summary)

@@ -146,10 +146,43 @@ def timing_summary(rows, wall_s: float | None = None, workers: int | None = None
 
 
 def summary(rows) -> dict[str, Any]:
-    """Every headline table of one results folder, as plain containers (for ``summary.json``)."""
+    """Every headline table of one results folder, as plain containers (for ``tables.json``)."""
     def records(df: pd.DataFrame) -> list[dict]:
         return df.to_dict(orient="records")
 
     return {"by_level": records(level_table(rows)), "by_condition": records(condition_table(rows)),
             "by_task": records(task_table(rows)), "by_activity_tasks": records(activity_task_table(rows)),
             "activities": records(activity_table(rows)), "timing": timing_summary(rows)}
+
+
+#: The scalars kept per level (and condition) in ``flat_summary``.
+FLAT_FIELDS = ("success", "ci_low", "ci_high", "n")
+
+
+def flat_summary(rows) -> dict[str, Any]:
+    """One results folder's headline numbers as nested scalars only, so that DVC (which
+    flattens dicts but drops lists) shows every one, e.g. ``L1.success``, ``L1.ci_low``,
+    ``L1.ci_high``, ``L1.n``. Conditions become a level's sub-keys (``L1.blocked_1.success``)
+    only where the rows hold several; whole-activity episodes go under ``activities.<level>``.
+    Per-task and per-activity tables are ``summary``'s (not metrics: hundreds of columns)."""
+    df = to_frame(rows)
+    out: dict[str, Any] = _flat_rates(df[df["kind"] == "task"])
+    activities = _flat_rates(df[df["kind"] == "activity"])
+    if activities:
+        out["activities"] = activities
+    return out
+
+
+def _flat_rates(df: pd.DataFrame) -> dict[str, Any]:
+    """``{level: {success, ci_low, ci_high, n}}``, or ``{level: {condition: {...}}}`` where the
+    rows hold several conditions."""
+    per_condition = df["condition"].nunique() > 1
+    out: dict[str, Any] = {}
+    for r in _rate_table(df, ["level", "condition"]).itertuples(index=False):
+        entry = {"success": float(r.success_rate), "ci_low": float(r.ci_low), "ci_high": float(r.ci_high),
+                 "n": int(r.n)}
+        if per_condition:
+            out.setdefault(str(r.level), {})[str(r.condition)] = entry
+        else:
+            out[str(r.level)] = entry
+    return out

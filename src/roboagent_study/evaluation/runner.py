@@ -9,7 +9,7 @@
           one episode (run_episode) or a lockstep batch (run_lockstep, act_batch)
                                                                                     │
       parent: appends each job's rows to episodes.csv atomically, errors to errors.csv
-              ─► summary.json, timing.json, tables (metrics) ─► EvalResult
+              ─► summary.json (DVC metrics), tables.json, timing.json ─► EvalResult
 
 A *policy source* is plain data that builds the policy in the worker: ``policy_loader.PolicySpec``
 (attributes ``method``, ``run``, ``batched`` and a ``build()`` method). An exception in an
@@ -38,9 +38,10 @@ import numpy as np
 from ..sim.env import DEFAULT_IMAGE_HW
 from ..sim.tasks import get_task
 from .config import EvalConfig
-from .metrics import summary, timing_summary
+from .metrics import timing_summary
 from .plan import EpisodeSpec, group_jobs, plan_episodes
 from .results import EpisodeLog
+from .summary import write_summaries
 from .rollout import LangFn, make_env, run_episode, run_lockstep, zero_lang
 from .video import VideoRecorder
 
@@ -231,7 +232,7 @@ def evaluate(config: EvalConfig, source, out_dir: str | os.PathLike, *,
               "envs_per_worker": batch, "image_size": list(setup.image_size),
               "device": getattr(source, "device", "cpu")}
     (out_dir / "timing.json").write_text(json.dumps(timing, indent=2))
-    (out_dir / "summary.json").write_text(json.dumps(summary(log_file.rows), indent=2, default=float))
+    write_summaries(out_dir, log_file.rows)
     (out_dir / "videos").mkdir(exist_ok=True)  # present even when no video was asked for (a stage output)
     videos = sorted((out_dir / "videos").rglob("*.mp4")) + sorted((out_dir / "videos").rglob("*.gif"))
     return EvalResult(out_dir, log_file.rows, new_rows, log_file.errors, skipped, timing, videos)

@@ -24,6 +24,7 @@ def add_commands(subparsers) -> None:
     add_train_arguments(parser)
     parser.set_defaults(handler=_train)
     add_search_command(subparsers)
+    add_summary_command(subparsers)
 
 
 def _search(args: argparse.Namespace) -> int:
@@ -61,3 +62,39 @@ def add_search_command(subparsers) -> None:
     parser.add_argument("--run-root", required=True, help="folder for the grid's runs (one sub-folder each)")
     parser.add_argument("--out", default="results/search", help="folder for <name>.csv and <name>.json")
     parser.set_defaults(handler=_search)
+
+
+def _train_summary(args: argparse.Namespace) -> int:
+    import json
+    from pathlib import Path
+
+    from roboagent_study.training.summary import batch_size_of, write_run_results
+    from roboagent_study.training.train import RUN_CONFIG
+
+    run_config = Path(args.metrics).with_name(RUN_CONFIG)
+    if run_config.is_file():  # the run's own record of what it trained with
+        config = json.loads(run_config.read_text())["config"]
+    else:
+        from roboagent_study.params import load_params
+        from roboagent_study.training.train import config_from_params
+
+        config = config_from_params(load_params(args.params, args.scale), args.run)
+    csv_path, json_path = write_run_results(args.run, args.metrics, args.out, batch_size_of(config))
+    print(f"{args.run}: {csv_path}, {json_path}")
+    return 0
+
+
+def add_summary_command(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "train-summary",
+        help="a run's training curve (with samples seen) and final metrics for results/training",
+        description="Write <out>/<RUN>_metrics.csv (the run's metrics.csv with a samples_seen column) and "
+        "<out>/<RUN>_summary.json (final validation loss, samples seen, steps, wall seconds: the run's "
+        "DVC metrics). The batch size comes from run_config.json beside --metrics, else from params.yaml.",
+    )
+    parser.add_argument("run", metavar="RUN", help="the run's name (a run of params.yaml for the batch size)")
+    parser.add_argument("--metrics", required=True, help="the run's training log (runs/<RUN>/metrics.csv)")
+    parser.add_argument("--out", default="results/training", help="folder for <RUN>_metrics.csv, <RUN>_summary.json")
+    parser.add_argument("--params", default=None, help="params.yaml (default: found upwards)")
+    parser.add_argument("--scale", default=None, help="scale (default: params.yaml's)")
+    parser.set_defaults(handler=_train_summary)

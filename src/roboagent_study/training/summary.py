@@ -1,0 +1,79 @@
+"""A training run's results for the study: its curve and its final numbers, from ``metrics.csv``.
+
+- ``<run>_metrics.csv``: the trainer's log (one row per ``log_every_steps``, ``val_loss`` on the
+  rows that end a validation pass) with a ``samples_seen`` column, the x-axis of DVC's training
+  plots; where the trainer did not log one it is ``step x batch_size`` (``batch_size`` is the
+  global batch, so this is exact for every step but a last, shorter batch of an epoch);
+- ``<run>_summary.json``: the DVC metrics of the run, scalars only (``RUN_METRICS``).
+
+``roboagent-study train-summary RUN --metrics runs/RUN/metrics.csv`` writes both (the train
+stages call it); the batch size comes from the run's ``run_config.json``, else from params.yaml.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+#: The run's DVC metrics: final validation loss, samples seen, optimiser steps, wall seconds.
+RUN_METRICS = ("val_loss", "samples_seen", "steps", "wall_s")
+
+
+def with_samples_seen(metrics: pd.DataFrame, batch_size: int) -> pd.DataFrame:
+    """``metrics`` with a ``samples_seen`` column (kept where the trainer logged one)."""
+    if batch_size < 1:
+        raise ValueError(f"batch_size must be >= 1, got {batch_size}")
+    if "step" not in metrics:
+        raise ValueError(f"a training log needs a `step` column; got columns {list(metrics.columns)}")
+    if "samples_seen" in metrics:
+        return metrics
+    out = metrics.copy()
+    out.insert(list(out.columns).index("step") + 1, "samples_seen", out["step"].astype(int) * int(batch_size))
+    return out
+
+
+def run_metrics(metrics: pd.DataFrame) -> dict[str, Any]:
+    """The final numbers of a run's log (``with_samples_seen``'s): the last validation loss
+    (None when no validation pass finished), samples seen, steps and wall seconds at the end."""
+    need = {"step", "samples_seen", "wall_s", "val_loss"}
+    if missing := sorted(need - set(metrics.columns)):
+        raise ValueError(f"a training log needs columns {sorted(need)}; {missing} missing")
+    if metrics.empty:
+        raise ValueError("the training log has no rows: the run logged no step")
+    last = metrics.iloc[-1]
+    val = metrics["val_loss"].dropna()
+    return {"val_loss": float(val.iloc[-1]) if len(val) else None, "samples_seen": int(last["samples_seen"]),
+            "steps": int(last["step"]), "wall_s": float(last["wall_s"])}
+
+
+def batch_size_of(run_config: Mapping[str, Any]) -> int:
+    """The trainer's (global) batch size of a training config (``run_config.json``'s ``config``)."""
+    from .trainer import TrainerConfig
+
+    return int(TrainerConfig.from_dict(dict(run_config.get("trainer") or {})).batch_size)
+
+
+def write_run_results(name: str, metrics_csv: str | os.PathLike, out_dir: str | os.PathLike,
+                      batch_size: int) -> tuple[Path, Path]:
+    """``<out_dir>/<name>_metrics.csv`` and ``<name>_summary.json`` from a run's ``metrics.csv``,
+    each written through a temporary file (a kill leaves the old file or the new one)."""
+    metrics_csv = Path(metrics_csv)
+    if not metrics_csv.is_file():
+        raise FileNotFoundError(f"no training log at {metrics_csv}: expected a run's metrics.csv")
+    table = with_samples_seen(pd.read_csv(metrics_csv), batch_size)
+    summary = run_metrics(table)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    csv_path, json_path = out_dir / f"{name}_metrics.csv", out_dir / f"{name}_summary.json"
+    tmp = csv_path.with_name(f".{csv_path.name}.tmp")
+    table.to_csv(tmp, index=False)
+    os.replace(tmp, csv_path)
+    tmp = json_path.with_name(f".{json_path.name}.tmp")
+    tmp.write_text(json.dumps(summary, indent=2) + "\n")
+    os.replace(tmp, json_path)
+    return csv_path, json_path
