@@ -146,8 +146,13 @@ def add_commands(subparsers) -> None:
 
 
 def _eval_summary(args: argparse.Namespace) -> int:
+    from .results import EPISODES_CSV
     from .summary import rewrite_summaries
 
+    missing = [f for f in args.folders if not (Path(f) / EPISODES_CSV).is_file()]
+    if missing:  # before writing any
+        raise FileNotFoundError(f"no {EPISODES_CSV} in {missing}: expected evaluations' results folders "
+                                "(results/evaluation/<name>)")
     for folder in args.folders:
         metrics, tables = rewrite_summaries(folder)
         print(f"{folder}: {metrics.name}, {tables.name}")

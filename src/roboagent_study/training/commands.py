@@ -71,6 +71,8 @@ def _train_summary(args: argparse.Namespace) -> int:
     from roboagent_study.training.summary import batch_size_of, write_run_results
     from roboagent_study.training.train import RUN_CONFIG
 
+    if not Path(args.metrics).is_file():
+        raise FileNotFoundError(f"no training log at {args.metrics}: expected a run's metrics.csv")
     run_config = Path(args.metrics).with_name(RUN_CONFIG)
     if run_config.is_file():  # the run's own record of what it trained with
         config = json.loads(run_config.read_text())["config"]

@@ -1,0 +1,46 @@
+"""A run's results for DVC: the curve gets samples seen, the final numbers are scalar metrics."""
+
+import json
+
+import pandas as pd
+import pytest
+
+from roboagent_study.cli import main
+from roboagent_study.training.summary import RUN_METRICS, run_metrics, with_samples_seen
+
+LOG = "epoch,step,train_loss,val_loss,lr,samples_per_s,wall_s\n0,50,2.0,,1e-4,40,10.0\n0,100,1.0,0.8,1e-4,40,20.5\n1,150,0.5,,1e-4,40,30.25\n"
+
+
+def test_samples_seen_is_step_times_batch_where_the_trainer_logged_none():
+    table = with_samples_seen(pd.read_csv(pd.io.common.StringIO(LOG)), batch_size=8)
+    assert table["samples_seen"].tolist() == [400, 800, 1200]
+    assert list(table.columns[:3]) == ["epoch", "step", "samples_seen"]
+    logged = table.assign(samples_seen=[1, 2, 3])
+    assert with_samples_seen(logged, 8)["samples_seen"].tolist() == [1, 2, 3]   # the trainer's own column wins
+    with pytest.raises(ValueError, match="batch_size must be >= 1, got 0"):
+        with_samples_seen(table, 0)
+
+
+def test_run_metrics_are_the_last_values():
+    m = run_metrics(with_samples_seen(pd.read_csv(pd.io.common.StringIO(LOG)), 8))
+    assert m == {"val_loss": 0.8, "samples_seen": 1200, "steps": 150, "wall_s": 30.25}
+    assert tuple(m) == RUN_METRICS
+    none_yet = pd.DataFrame({"step": [5], "samples_seen": [40], "wall_s": [1.0], "val_loss": [float("nan")]})
+    assert run_metrics(none_yet)["val_loss"] is None
+    with pytest.raises(ValueError, match=r"\['samples_seen'\] missing"):
+        run_metrics(pd.DataFrame({"step": [1], "wall_s": [1.0], "val_loss": [1.0]}))
+
+
+def test_cli_reads_the_batch_size_from_the_run_record(tmp_path, capsys):
+    run = tmp_path / "runs" / "r"
+    run.mkdir(parents=True)
+    (run / "metrics.csv").write_text(LOG)
+    (run / "run_config.json").write_text(json.dumps({"config": {"trainer": {"batch_size": 4}}}))
+    out = tmp_path / "results" / "training"
+    assert main(["train-summary", "r", "--metrics", str(run / "metrics.csv"), "--out", str(out)]) == 0
+    assert pd.read_csv(out / "r_metrics.csv")["samples_seen"].tolist() == [200, 400, 600]
+    assert json.loads((out / "r_summary.json").read_text())["samples_seen"] == 600
+    assert sorted(p.name for p in out.iterdir()) == ["r_metrics.csv", "r_summary.json"]   # no temporary left
+    assert main(["train-summary", "r", "--metrics", str(tmp_path / "nope.csv"), "--out", str(out),
+                 "--params", str(tmp_path / "p.yaml")]) == 2
+    assert "no training log at" in capsys.readouterr().err
