@@ -1,10 +1,12 @@
 """The DVC pipeline at the smoke scale, end to end, in a scratch copy of the repository."""
 
+import json
 import os
 import shutil
 import subprocess
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import pandas as pd
 import pytest
@@ -14,30 +16,57 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def _copy_repo(dst: Path) -> None:
+    """The checkout as a clone has it: tracked and untracked files, the committed results and
+    dvc.lock included (no DVC cache)."""
     files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=REPO, check=True,
                            capture_output=True, text=True).stdout.split()
     for f in files:
         src = REPO / f
-        if src.is_file() and not f.startswith("results/"):
+        if src.is_file():
             (dst / f).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, dst / f)
 
 
+#: The comparison the README suggests: the params an experiment changed beside the success
+#: rates of the evaluations it re-ran (every other metric, dep and the date dropped).
+COMPARE = ("--only-changed", "--drop", "Created|.*/(?!.*success$)")
+
+
+def _run(root: Path, env: dict, *cmd: str, timeout: float = 300) -> str:
+    proc = subprocess.run(list(cmd), cwd=root, env=env, capture_output=True, text=True, timeout=timeout)
+    assert proc.returncode == 0, f"{cmd}:\n" + proc.stdout[-4000:] + proc.stderr[-4000:]
+    return proc.stdout
+
+
 @pytest.fixture(scope="module")
-def smoke_run(tmp_path_factory):
+def smoke_experiment(tmp_path_factory):
+    """The README's ablation path in a scratch clone: commit, ``dvc exp run --temp -S
+    scale=smoke`` (the committed default results stay as they are), compare with ``dvc exp
+    show``, then ``dvc exp apply`` the experiment into the working tree."""
     pytest.importorskip("dvc")
     root = tmp_path_factory.mktemp("smoke_repo")
     _copy_repo(root)
-    params = root / "params.yaml"
-    params.write_text(params.read_text().replace("\nscale: default", "\nscale: smoke", 1))
     # the stages call `roboagent-study`: put this interpreter's scripts folder on PATH
     path = os.pathsep.join([os.path.dirname(sys.executable), os.environ.get("PATH", "")])
     env = {**os.environ, "HF_HUB_OFFLINE": "1", "MUJOCO_GL": "egl", "PATH": path}
-    subprocess.run(["git", "init", "-q"], cwd=root, check=True)
-    proc = subprocess.run([sys.executable, "-m", "dvc", "repro"], cwd=root, env=env, capture_output=True,
-                          text=True, timeout=900)
-    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-4000:]
-    return root
+    dvc = (sys.executable, "-m", "dvc")
+    _run(root, env, "git", "init", "-q")
+    _run(root, env, "git", "config", "user.name", "smoke test")
+    _run(root, env, "git", "config", "user.email", "smoke@localhost")
+    _run(root, env, "git", "add", "-A")
+    _run(root, env, "git", "commit", "-qm", "the committed study")
+    _run(root, env, *dvc, "exp", "run", "--temp", "-S", "scale=smoke", "-n", "smoke", timeout=1800)
+    untouched = _run(root, env, "git", "status", "--porcelain")
+    show = json.loads(_run(root, env, *dvc, "exp", "show", "--json"))
+    table = _run(root, env, *dvc, "exp", "show", "--csv", *COMPARE)
+    _run(root, env, *dvc, "exp", "apply", "smoke")
+    return SimpleNamespace(root=root, env=env, untouched=untouched, show=show, table=table)
+
+
+@pytest.fixture(scope="module")
+def smoke_run(smoke_experiment):
+    """The scratch clone's root, the smoke experiment's results in its working tree."""
+    return smoke_experiment.root
 
 
 def test_dataset_report_outputs(smoke_run):
@@ -127,3 +156,50 @@ def test_searches_record_their_choice_and_the_report_shows_it(smoke_run):
         assert summary["best_val_loss"] == rows["val_loss"].min()
     report = (smoke_run / "results" / "REPORT.md").read_text()
     assert "### Hyper-parameter searches" in report and "budget of 10 min" in report
+
+
+# --- the experiment path (README "Running an ablation as an experiment") -------------------
+
+
+def _experiment(show: list, name: str) -> dict:
+    for row in show:
+        for exp in row.get("experiments") or []:
+            if exp.get("name") == name:
+                return exp["revs"][0]["data"]
+    raise AssertionError(f"no experiment {name!r} in dvc exp show: {[r.get('rev') for r in show]}")
+
+
+def _leaves(d: dict, prefix: str = ""):
+    for k, v in d.items():
+        if isinstance(v, dict):
+            yield from _leaves(v, f"{prefix}{k}.")
+        else:
+            yield f"{prefix}{k}", v
+
+
+def test_the_experiment_left_the_committed_results_untouched(smoke_experiment):
+    assert smoke_experiment.untouched == "", smoke_experiment.untouched
+
+
+def test_exp_show_has_every_evaluations_success_and_the_comparison_fits(smoke_experiment):
+    exp = _experiment(smoke_experiment.show, "smoke")
+    assert exp["params"]["params.yaml"]["data"]["scale"] == "smoke"
+    metrics = {f: dict(_leaves(m.get("data") or {})) for f, m in exp["metrics"].items()}
+    for name in _params(smoke_experiment.root)["evals"]:
+        leaves = metrics[f"results/evaluation/{name}/summary.json"]
+        assert any(k.endswith("success") for k in leaves) and all(
+            isinstance(v, (int, float)) for v in leaves.values()), (name, leaves)
+    header = smoke_experiment.table.splitlines()[0].split(",")
+    shown = [c for c in header if ":" in c]
+    assert len(shown) < 150 and all(c.endswith("success") for c in shown), header
+    assert {f"results/evaluation/{n}/summary.json:L1.success" for n in ("mt_act", "vil", "abl_base")} <= set(shown)
+    assert "scale" in header   # the param the experiment changed
+
+
+def test_dvc_plots_show_renders_the_experiments_results(smoke_experiment):
+    out = _run(smoke_experiment.root, smoke_experiment.env, sys.executable, "-m", "dvc", "plots", "show", "--json",
+               "-o", str(smoke_experiment.root / "build" / "plots"))
+    plots = json.loads(out)
+    assert not plots.get("errors"), plots["errors"]   # `dvc plots show` exits 0 even when a plot fails
+    for name, [plot] in plots["data"].items():
+        assert plot["content"]["data"]["values"], name
