@@ -1,5 +1,6 @@
 """A run's results for DVC: the curve gets samples seen, the final numbers are scalar metrics."""
 
+import io
 import json
 
 import pandas as pd
@@ -8,11 +9,12 @@ import pytest
 from roboagent_study.cli import main
 from roboagent_study.training.summary import RUN_METRICS, run_metrics, with_samples_seen
 
-LOG = "epoch,step,train_loss,val_loss,lr,samples_per_s,wall_s\n0,50,2.0,,1e-4,40,10.0\n0,100,1.0,0.8,1e-4,40,20.5\n1,150,0.5,,1e-4,40,30.25\n"
+LOG = ("epoch,step,train_loss,val_loss,lr,samples_per_s,wall_s\n"
+       "0,50,2.0,,1e-4,40,10.0\n0,100,1.0,0.8,1e-4,40,20.5\n1,150,0.5,,1e-4,40,30.25\n")
 
 
 def test_samples_seen_is_step_times_batch_where_the_trainer_logged_none():
-    table = with_samples_seen(pd.read_csv(pd.io.common.StringIO(LOG)), batch_size=8)
+    table = with_samples_seen(pd.read_csv(io.StringIO(LOG)), batch_size=8)
     assert table["samples_seen"].tolist() == [400, 800, 1200]
     assert list(table.columns[:3]) == ["epoch", "step", "samples_seen"]
     logged = table.assign(samples_seen=[1, 2, 3])
@@ -22,7 +24,7 @@ def test_samples_seen_is_step_times_batch_where_the_trainer_logged_none():
 
 
 def test_run_metrics_are_the_last_values():
-    m = run_metrics(with_samples_seen(pd.read_csv(pd.io.common.StringIO(LOG)), 8))
+    m = run_metrics(with_samples_seen(pd.read_csv(io.StringIO(LOG)), 8))
     assert m == {"val_loss": 0.8, "samples_seen": 1200, "steps": 150, "wall_s": 30.25}
     assert tuple(m) == RUN_METRICS
     none_yet = pd.DataFrame({"step": [5], "samples_seen": [40], "wall_s": [1.0], "val_loss": [float("nan")]})
