@@ -34,6 +34,7 @@ plots:
       title: Validation loss against training samples seen, one colour per run
       template: scatter
       x: samples_seen
+      x_label: training samples seen (step x batch size)
       y: *val_loss
   - train_loss_by_step:
       title: Training loss against optimiser step, one line per run
@@ -63,6 +64,8 @@ plots:
       title: L1 success against training time (minutes)
       template: linear
       x: value
+      x_label: training time (minutes)
+      y_label: L1 success rate
       y:
         results/tables/training_time.csv: success_rate
 
