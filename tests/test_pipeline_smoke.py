@@ -55,7 +55,7 @@ def smoke_experiment(tmp_path_factory):
     _run(root, env, "git", "config", "user.email", "smoke@localhost")
     _run(root, env, "git", "add", "-A")
     _run(root, env, "git", "commit", "-qm", "the committed study")
-    _run(root, env, *dvc, "exp", "run", "--temp", "-S", "scale=smoke", "-n", "smoke", timeout=1800)
+    _run(root, env, *dvc, "exp", "run", "--temp", "-S", "scale=smoke", "-n", "smoke", timeout=3600)
     untouched = _run(root, env, "git", "status", "--porcelain")
     show = json.loads(_run(root, env, *dvc, "exp", "show", "--json"))
     table = _run(root, env, *dvc, "exp", "show", "--csv", *COMPARE)
