@@ -41,8 +41,8 @@ from .config import EvalConfig
 from .metrics import timing_summary
 from .plan import EpisodeSpec, group_jobs, plan_episodes
 from .results import EpisodeLog
-from .summary import write_summaries
 from .rollout import LangFn, make_env, run_episode, run_lockstep, zero_lang
+from .summary import write_summaries
 from .video import VideoRecorder
 
 #: Worker replacements allowed per original worker before the run gives up.
