@@ -13,7 +13,10 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 #: The comparison the README suggests (tests/test_pipeline_smoke.py runs it on the smoke pipeline).
-COMPARE = ("--only-changed", "--drop", "Created|.*/(?!.*success$)")
+COMPARE = ("--only-changed", "--drop",
+           "(?!Experiment$|rev$|typ$|.*success$|(scale|seed|collect|dataset_report|augment|policies|trainer|"
+           "training_data|task_sets|runs|plasticity_runs|finetune_runs|plasticity|searches|evaluation|evals|"
+           "report)(\\.|$))")
 
 STAGE = '''import json, os, sys, yaml
 run = sys.argv[1]
@@ -78,6 +81,14 @@ def test_the_readme_experiment_path(project):
     run(*dvc, "checkout")
     assert (root / "results/evaluation/b/summary.json").read_text() == committed
     assert (root / "runs/b.pt").read_text() == "0.25" and run("git", "status", "--porcelain") == ""
+
+
+def test_the_comparison_keeps_every_section_of_params_yaml():
+    import yaml
+
+    sections = set(yaml.safe_load((REPO / "params.yaml").read_text())) - {"profiles"}   # merged into the rest
+    kept = set(COMPARE[2].split("(scale|")[1].split(")")[0].split("|")) | {"scale"}
+    assert sections <= kept, sorted(sections - kept)
 
 
 def test_the_readme_documents_this_path():

@@ -29,7 +29,10 @@ def _copy_repo(dst: Path) -> None:
 
 #: The comparison the README suggests: the params an experiment changed beside the success
 #: rates of the evaluations it re-ran (every other metric, dep and the date dropped).
-COMPARE = ("--only-changed", "--drop", "Created|.*/(?!.*success$)")
+COMPARE = ("--only-changed", "--drop",
+           "(?!Experiment$|rev$|typ$|.*success$|(scale|seed|collect|dataset_report|augment|policies|trainer|"
+           "training_data|task_sets|runs|plasticity_runs|finetune_runs|plasticity|searches|evaluation|evals|"
+           "report)(\\.|$))")
 
 
 def _run(root: Path, env: dict, *cmd: str, timeout: float = 300) -> str:
@@ -190,10 +193,10 @@ def test_exp_show_has_every_evaluations_success_and_the_comparison_fits(smoke_ex
         assert any(k.endswith("success") for k in leaves) and all(
             isinstance(v, (int, float)) for v in leaves.values()), (name, leaves)
     header = smoke_experiment.table.splitlines()[0].split(",")
-    shown = [c for c in header if ":" in c]
-    assert len(shown) < 150 and all(c.endswith("success") for c in shown), header
-    assert {f"results/evaluation/{n}/summary.json:L1.success" for n in ("mt_act", "vil", "abl_base")} <= set(shown)
-    assert "scale" in header   # the param the experiment changed
+    # the param the experiment changed beside success rates, and nothing else
+    assert [c for c in header if not c.endswith("success")] == ["Experiment", "rev", "typ", "scale"], header
+    assert len(header) < 150
+    assert {f"results/evaluation/{n}/summary.json:L1.success" for n in ("mt_act", "vil", "abl_base")} <= set(header)
 
 
 def test_dvc_plots_show_renders_the_experiments_results(smoke_experiment):
