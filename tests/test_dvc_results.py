@@ -52,8 +52,16 @@ def test_results_training_holds_only_what_the_train_stages_write():
     assert {p.name for p in (RESULTS / "training").iterdir()} == written
 
 
+def _committed_evals() -> list[str]:
+    """The evals of params.yaml with committed rows (an eval added since the last default run has
+    none until the study is re-run; the report lists it as not found)."""
+    names = [n for n in _params()["evals"] if (RESULTS / "evaluation" / n / "episodes.csv").is_file()]
+    assert len(names) >= 10
+    return names
+
+
 def test_committed_evaluation_metrics_are_flat_and_recomputed_from_the_rows():
-    for name in _params()["evals"]:
+    for name in _committed_evals():
         folder = RESULTS / "evaluation" / name
         summary = json.loads((folder / "summary.json").read_text())
         assert summary == json.loads(json.dumps(flat_summary(read_rows(folder / "episodes.csv")))), name
@@ -79,7 +87,7 @@ def test_dvc_metrics_and_plots_show_the_committed_results(tmp_path):
     (rev,) = shown.values()
     assert not rev.get("error"), rev
     files = rev["data"]
-    for name in _params()["evals"]:
+    for name in _committed_evals():
         data = files[f"results/evaluation/{name}/summary.json"]["data"]
         assert any(k.startswith("L") for k in data) or "activities" in data, name
     assert "robot_mask_iou" in files["results/augmentation/metrics.json"]["data"]

@@ -5,6 +5,7 @@ brings its results in, ``git restore . && dvc checkout`` goes back."""
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -12,11 +13,10 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-#: The comparison the README suggests (tests/test_pipeline_smoke.py runs it on the smoke pipeline).
+#: The comparison the README suggests, read from it (tests/test_pipeline_smoke.py runs it on the
+#: smoke pipeline): the experiment, the success rates and the params.
 COMPARE = ("--only-changed", "--drop",
-           "(?!Experiment$|rev$|typ$|.*success$|(scale|seed|collect|dataset_report|augment|policies|trainer|"
-           "training_data|task_sets|runs|plasticity_runs|finetune_runs|plasticity|searches|evaluation|evals|"
-           "report)(\\.|$))")
+           re.search(r"dvc exp show --only-changed --drop '([^']+)'", (REPO / "README.md").read_text()).group(1))
 
 STAGE = '''import json, os, sys, yaml
 run = sys.argv[1]

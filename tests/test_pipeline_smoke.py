@@ -11,6 +11,7 @@ from types import SimpleNamespace
 import pandas as pd
 import pytest
 from PIL import Image
+from test_experiment_workflow import COMPARE  # the README's comparison
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -25,14 +26,6 @@ def _copy_repo(dst: Path) -> None:
         if src.is_file():
             (dst / f).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, dst / f)
-
-
-#: The comparison the README suggests: the params an experiment changed beside the success
-#: rates of the evaluations it re-ran (every other metric, dep and the date dropped).
-COMPARE = ("--only-changed", "--drop",
-           "(?!Experiment$|rev$|typ$|.*success$|(scale|seed|collect|dataset_report|augment|policies|trainer|"
-           "training_data|task_sets|budgets|runs|plasticity_runs|finetune_runs|plasticity|searches|evaluation|evals|audit|"
-           "report)(\\.|$))")
 
 
 def _run(root: Path, env: dict, *cmd: str, timeout: float = 300) -> str:
