@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import os
 import platform
-import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
@@ -18,6 +17,7 @@ from typing import Any
 
 import pandas as pd
 
+from ..evaluation.results import write_text_atomic
 from ..sim.tasks import TASKS
 from .claims import GENERAL_RULES, NOT_EVALUATED, VERDICTS, Verdict, fmt, paper_vs_ours, power_table, rate_of
 from .stats import Rate
@@ -351,14 +351,4 @@ def render_report(tables: Mapping[str, pd.DataFrame], verdicts: Sequence[Verdict
 
 def write_report(path: str | os.PathLike, text: str) -> Path:
     """Write ``text`` to ``path`` through a temporary file renamed into place."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return write_text_atomic(path, text)

@@ -115,19 +115,24 @@ def write_rows_atomic(path: str | os.PathLike, rows: Iterable[Mapping[str, Any]]
     return path
 
 
-def write_json_atomic(path: str | os.PathLike, obj: Any) -> Path:
-    """``json.dumps(obj)`` to ``path`` through a temporary file renamed into place (never half a file)."""
+def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
+    """``text`` to ``path`` through a temporary file renamed into place (never half a file)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "w") as fh:
-            fh.write(json.dumps(obj, indent=2, default=float) + "\n")
+            fh.write(text)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def write_json_atomic(path: str | os.PathLike, obj: Any) -> Path:
+    """``json.dumps(obj)`` to ``path``, atomically (``write_text_atomic``)."""
+    return write_text_atomic(path, json.dumps(obj, indent=2, default=float) + "\n")
 
 
 def _append_lines(path: Path, rows: list[Mapping[str, Any]], columns: tuple[str, ...]) -> None:
