@@ -5,7 +5,8 @@
 Both are forward + backward + AdamW on random batches of the default (``params.yaml``) MT-ACT
 config, data loading excluded (``--loader`` also times the RoboSet loader alone):
 
-* baseline: fp32, batch 8, contiguous (NCHW) tensors: the trainer as it was;
+* baseline: fp32, batch 8, contiguous (NCHW) tensors, torch's stock ``nn.MultiheadAttention`` and
+  ``nn.Dropout`` in place of ``policies.attention``'s (same parameters): the trainer as it was;
 * recipe: ``params.yaml``'s trainer section (precision, channels_last, batch size).
 
 They are timed in alternating rounds in one process, so machine load hits both alike; the
@@ -35,11 +36,12 @@ import torch
 from roboagent_study.constants import POLICY_CAMERA_ORDER, RGB_KEYS
 from roboagent_study.policies import make_policy
 from roboagent_study.policies.base import config_to_dict
+from roboagent_study.policies.attention import Dropout, MultiheadAttention
 from roboagent_study.policies.mt_act import MTACTConfig
 from roboagent_study.policies.precision import autocast, resolve_precision
 
 IDENTITY_STATS = {"action_mean": [0.0] * 8, "action_std": [1.0] * 8, "qpos_mean": [0.0] * 7, "qpos_std": [1.0] * 7}
-BASELINE = {"precision": "fp32", "channels_last": False, "batch_size": 8}
+BASELINE = {"precision": "fp32", "channels_last": False, "batch_size": 8, "stock_modules": True}
 FLOPS_PER_CYCLE = {"fp32": 64, "bf16": 128}  # per core: 2 AVX-512 FMA ports x 16 lanes x 2 (bf16: 2x)
 
 
@@ -55,13 +57,31 @@ def _batch(cfg: MTACTConfig, batch_size: int, hw: tuple[int, int]) -> dict[str, 
     }
 
 
+def use_stock_modules(module: torch.nn.Module) -> torch.nn.Module:
+    """Swap ``policies.attention``'s modules in ``module`` (in place) for torch's stock ones with the
+    same parameters: the model as the trainer ran it before them."""
+    for name, child in list(module.named_children()):
+        if isinstance(child, MultiheadAttention):
+            stock = torch.nn.MultiheadAttention(child.embed_dim, child.num_heads, dropout=child.dropout,
+                                                batch_first=True)
+            stock.load_state_dict(child.state_dict())
+            setattr(module, name, stock.train(child.training))
+        elif isinstance(child, Dropout):
+            setattr(module, name, torch.nn.Dropout(child.p))
+        else:
+            use_stock_modules(child)
+    return module
+
+
 class _Recipe:
     """A policy, its optimizer and a batch, ready to take timed training steps."""
 
     def __init__(self, params: Mapping[str, Any], precision: str, channels_last: bool, batch_size: int,
-                 compile: bool = False):
+                 compile: bool = False, stock_modules: bool = False):
         torch.manual_seed(0)
         self.policy = make_policy("mt_act", params, IDENTITY_STATS)
+        if stock_modules:
+            use_stock_modules(self.policy)
         if channels_last:
             self.policy.to(memory_format=torch.channels_last)
         self.precision = resolve_precision(precision, "cpu")

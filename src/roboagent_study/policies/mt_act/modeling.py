@@ -41,6 +41,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
+from roboagent_study.policies.attention import Dropout, MultiheadAttention
 from roboagent_study.policies.base import (
     ACTION_PAD,
     ACTIONS,
@@ -162,16 +163,16 @@ def sine_embedding_1d(length: int, dim: int) -> Tensor:
 # ---------------------------------------------------------------------------------------------
 class _FeedForward(nn.Sequential):
     def __init__(self, d: int, ff: int, dropout: float):
-        super().__init__(nn.Linear(d, ff), nn.ReLU(), nn.Dropout(dropout), nn.Linear(ff, d))
+        super().__init__(nn.Linear(d, ff), nn.ReLU(), Dropout(dropout), nn.Linear(ff, d))
 
 
 class EncoderLayer(nn.Module):
     def __init__(self, d: int, heads: int, ff: int, dropout: float, pre_norm: bool):
         super().__init__()
-        self.self_attn = nn.MultiheadAttention(d, heads, dropout=dropout, batch_first=True)
+        self.self_attn = MultiheadAttention(d, heads, dropout)
         self.ff = _FeedForward(d, ff, dropout)
         self.norm1, self.norm2 = nn.LayerNorm(d), nn.LayerNorm(d)
-        self.drop1, self.drop2 = nn.Dropout(dropout), nn.Dropout(dropout)
+        self.drop1, self.drop2 = Dropout(dropout), Dropout(dropout)
         self.pre_norm = pre_norm
 
     def forward(self, x: Tensor, pos: Tensor, key_padding_mask: Tensor | None = None) -> Tensor:
@@ -190,11 +191,11 @@ class EncoderLayer(nn.Module):
 class DecoderLayer(nn.Module):
     def __init__(self, d: int, heads: int, ff: int, dropout: float, pre_norm: bool):
         super().__init__()
-        self.self_attn = nn.MultiheadAttention(d, heads, dropout=dropout, batch_first=True)
-        self.cross_attn = nn.MultiheadAttention(d, heads, dropout=dropout, batch_first=True)
+        self.self_attn = MultiheadAttention(d, heads, dropout)
+        self.cross_attn = MultiheadAttention(d, heads, dropout)
         self.ff = _FeedForward(d, ff, dropout)
         self.norm1, self.norm2, self.norm3 = nn.LayerNorm(d), nn.LayerNorm(d), nn.LayerNorm(d)
-        self.drop1, self.drop2, self.drop3 = nn.Dropout(dropout), nn.Dropout(dropout), nn.Dropout(dropout)
+        self.drop1, self.drop2, self.drop3 = Dropout(dropout), Dropout(dropout), Dropout(dropout)
         self.pre_norm = pre_norm
 
     def forward(self, x: Tensor, memory: Tensor, query_pos: Tensor, memory_pos: Tensor) -> Tensor:
