@@ -1,6 +1,6 @@
-"""Rollouts run the policy's forward in the trainer's precision option (fp32 by default: faster
-at a rollout's small batch; "auto": bf16 where the CPU has it, fp32 elsewhere); actions come back
-in fp32 either way."""
+"""Rollouts run the policy's forward in the trainer's precision option ("auto" by default: bf16
+where the CPU has it, fp32 elsewhere; MT-ACT holds bf16 weights then); actions come back in fp32
+either way."""
 
 import numpy as np
 import pytest
@@ -41,9 +41,10 @@ def _actions(policy, steps=3):
 def test_auto_falls_back_to_fp32_in_rollouts_where_bf16_is_unsupported(monkeypatch, run_dir):
     monkeypatch.setattr(precision_mod, "bf16_supported", lambda device="cpu": False)
     spec, _ = policy_spec("mt_act", run_dir)
-    assert spec.precision == "fp32" and spec.build().inference_precision == "fp32"
-    auto = type(spec)(**{**spec.__dict__, "precision": "auto"}).build()
+    assert spec.precision == "auto"
+    auto = spec.build()
     assert auto.inference_precision == "fp32"
+    assert all(p.dtype == torch.float32 for p in auto.parameters())
     assert auto.model.backbone.stem[0].weight.is_contiguous(memory_format=torch.channels_last)
 
 
@@ -52,7 +53,25 @@ def test_bf16_rollouts_return_fp32_actions_close_to_fp32(run_dir):
     fp32 = _actions(type(spec)(**{**spec.__dict__, "precision": "fp32"}).build())
     policy = type(spec)(**{**spec.__dict__, "precision": "bf16"}).build()
     assert policy.inference_precision == "bf16"
+    assert all(p.dtype == torch.bfloat16 for p in policy.model.parameters())  # cast once, no autocast
+    assert policy.normalizer.qpos_mean.dtype == torch.float32
+    assert policy.model.backbone.stem[0].weight.is_contiguous(memory_format=torch.channels_last)
     bf16 = _actions(policy)
     assert bf16.dtype == np.float32
     assert not np.array_equal(bf16, fp32)  # the forward did run in bf16
     np.testing.assert_allclose(bf16, fp32, atol=0.1)
+
+
+def test_auto_means_bf16_weights_where_bf16_is_native(monkeypatch, run_dir):
+    monkeypatch.setattr(precision_mod, "bf16_supported", lambda device="cpu": True)
+    spec, _ = policy_spec("mt_act", run_dir)
+    policy = spec.build()
+    assert policy.inference_precision == "bf16"
+    assert policy.model.action_head.weight.dtype == torch.bfloat16
+    assert _actions(policy).dtype == np.float32
+
+
+def test_set_inference_precision_rejects_an_unresolved_precision(run_dir):
+    spec, _ = policy_spec("mt_act", run_dir)
+    with pytest.raises(ValueError, match="'auto'"):
+        spec.build().set_inference_precision("auto")

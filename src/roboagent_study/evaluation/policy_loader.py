@@ -50,17 +50,18 @@ class PolicySpec:
     method: registered policy name or stand-in.  checkpoint: resolved file (None for stand-ins).
     device: torch device.  run: the run's label in result rows.
     precision: the policy's forward in rollouts, the trainer's option (``policies.precision``):
-        "fp32" (the default), "bf16" (autocast) or "auto" (bf16 where the device has it). fp32
-        by default because a rollout's batch is small: MT-ACT's forward on 4 envs took 3x
-        longer under bf16 autocast than in fp32 on the 2-core Xeon (bf16 pays at batch 32).
-        Weights are channels-last either way (10% faster convolutions).
+        "auto" (the default: bf16 where the device computes it natively, fp32 elsewhere),
+        "fp32" or "bf16"; the policy applies it (``Policy.set_inference_precision``: MT-ACT
+        casts its weights to bf16 once, the others autocast). MT-ACT's forward on 4 envs took
+        18 ms in bf16 weights against 35 ms in fp32 on the 2-core Xeon (29 ms under autocast).
+        Weights are channels-last either way (oneDNN's fast convolution layout).
     """
 
     method: str
     checkpoint: str | None
     device: str = "cpu"
     run: str = ""
-    precision: str = "fp32"
+    precision: str = "auto"
 
     @property
     def batched(self) -> bool:
@@ -79,8 +80,8 @@ class PolicySpec:
         policy = load_policy(self.checkpoint, self.device)
         import torch
 
-        policy.inference_precision = resolve_precision(self.precision, resolve_device(self.device))
         policy.to(memory_format=torch.channels_last)  # oneDNN's fast convolution layout
+        policy.set_inference_precision(resolve_precision(self.precision, resolve_device(self.device)))
         return policy
 
 

@@ -257,6 +257,14 @@ class Policy(nn.Module, abc.ABC):
         batched = {k: (np.asarray(v)[None] if k in _OBS_ARRAY_KEYS else v) for k, v in obs.items()}
         return self.act_batch(batched)[0]
 
+    def set_inference_precision(self, precision: str) -> None:
+        """Run ``act``'s network forward in ``precision`` ("fp32" or "bf16", resolved): by default
+        bf16 autocast (``inference_autocast``). A policy may instead hold bf16 weights, cast once
+        (MT-ACT: autocast's per-call weight casts cost more than they save at a rollout's batch)."""
+        if precision not in ("fp32", "bf16"):
+            raise ValueError(f"inference precision must be 'fp32' or 'bf16' (resolved), got {precision!r}")
+        self.inference_precision = precision
+
     def inference_autocast(self):
         """The context ``act``'s network forward runs in (``inference_precision``); outputs are
         cast back to fp32 before anything else (chunk aggregation, sampling) uses them."""

@@ -201,7 +201,7 @@ def act_latency_ms(params: Mapping[str, Any], precision: str = "fp32", channels_
     policy = make_policy("mt_act", params, IDENTITY_STATS).eval()
     if channels_last:
         policy.to(memory_format=torch.channels_last)
-    policy.inference_precision = resolve_precision(precision, "cpu")
+    policy.set_inference_precision(resolve_precision(precision, "cpu"))
     hw = policy.config.image_hw or (72, 128)
     rng = np.random.default_rng(0)
     obs = {RGB_KEYS[c]: rng.integers(0, 256, (*hw, 3), dtype=np.uint8) for c in POLICY_CAMERA_ORDER}

@@ -32,6 +32,7 @@ interface (batch checks, loss, normalisation of observations, chunk execution).
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -304,7 +305,7 @@ class MTACT(nn.Module):
         """uint8 images (B, V, 3, H, W) -> tokens (B, V*h*w, D) and their positions (1, V*h*w, D)."""
         c = self.config
         b, v = images.shape[:2]
-        x = images.flatten(0, 1).float().div_(255.0)
+        x = images.flatten(0, 1).to(self.image_mean.dtype).div_(255.0)  # the weights' dtype (bf16 weights in rollouts)
         x = (x - self.image_mean) / self.image_std
         cond = lang_emb.repeat_interleave(v, dim=0) if (c.film and lang_emb is not None) else None
         # All views go through the shared backbone as one batch, so BatchNorm's training
@@ -322,7 +323,7 @@ class MTACT(nn.Module):
             pos = sine_embedding_2d(h, w, d, feat.device).repeat(1, v, 1)
         else:  # default (a deviation): positions run across the joined views, so views differ
             pos = sine_embedding_2d(h, v * w, d, feat.device)
-        return feat, pos.reshape(1, h * v * w, d)
+        return feat, pos.reshape(1, h * v * w, d).to(feat.dtype)
 
     def forward(
         self,
@@ -421,6 +422,16 @@ class MTACTPolicy(Policy):
     def reset(self) -> None:
         self.executor.reset()
 
+    def set_inference_precision(self, precision: str) -> None:
+        """bf16: the network's weights become bf16 once (no autocast), which halved ``act`` at a
+        4-env batch on the 2-core Xeon where autocast's per-call casts made it slower than fp32.
+        The normaliser stays fp32; the policy is then for rollouts only (``loss`` needs fp32)."""
+        super().set_inference_precision(precision)
+        self.model.to(torch.bfloat16 if precision == "bf16" else torch.float32)
+
+    def inference_autocast(self):
+        return contextlib.nullcontext()  # the weights' dtype is the precision (see above)
+
     @torch.no_grad()
     def predict_chunk(self, images: Tensor, qpos: Tensor, lang: Tensor | None) -> Tensor:
         """Normalised chunk (N, H, action_dim) from uint8 images (N, V, 3, H, W), *normalised*
@@ -429,13 +440,13 @@ class MTACTPolicy(Policy):
         was_training = self.training
         self.eval()
         try:
-            dev = self.device
-            lang = lang.to(dev, torch.float32) if (lang is not None and self.config.use_language) else None
+            dev, dtype = self.device, self.model.image_mean.dtype  # fp32, or bf16 for bf16 weights
+            lang = lang.to(dev, dtype) if (lang is not None and self.config.use_language) else None
             with self.inference_autocast():
-                chunk, _, _ = self.model(images.to(dev), qpos.to(dev, torch.float32), lang)
+                chunk, _, _ = self.model(images.to(dev), qpos.to(dev, dtype), lang)
         finally:
             self.train(was_training)
-        return chunk.float()  # fp32 also under bf16 autocast: the executor aggregates chunks
+        return chunk.float()  # fp32 also from bf16: the executor aggregates chunks
 
     @torch.no_grad()
     def act_batch(self, obs: Mapping[str, Any]) -> np.ndarray:
