@@ -1,0 +1,59 @@
+"""The benchmark note is rendered from the result files: change a file, the note changes."""
+
+import json
+
+import pytest
+
+from roboagent_study.evaluation.benchmark_note import eval_speed_record, main, render_note
+
+TIMING = {"episodes": 8, "steps": 400, "episode_s_total": 100.0, "render_s": 40.0, "policy_s": 30.0,
+          "sim_s": 10.0, "elapsed_s": 60.0, "episodes_per_min": 8.0}
+
+
+def _write(folder, name, record):
+    (folder / name).write_text(json.dumps(record))
+
+
+@pytest.fixture()
+def folder(tmp_path):
+    _write(tmp_path, "training.json", {
+        "baseline_samples_per_s": 30.25, "samples_per_s": 90.75, "ratio": 3.0, "threads": 2,
+        "recipe": {"precision_resolved": "bf16", "batch_size": 32, "channels_last": True},
+        "flops_per_sample": 1.78e9, "baseline_peak_fraction": 0.1, "recipe_peak_fraction": 0.15,
+        "peak_definition": "threads x clock", "clock_ghz": 2.6,
+        "load": ["12:00:00 up 1:00,  0 user,  load average: 1.25, 2.00, 3.00"]})
+    _write(tmp_path, "sim.json", {"env_steps_per_s": 41.5, "stock_steps_per_s": 20.75, "ratio": 2.0,
+                                  "render_ms_per_step": 12.0, "stock_render_ms_per_step": 40.0,
+                                  "mean_abs_pixel_diff": {"left": 0.0177, "wrist": 0.2231}})
+    for label, code, rate in (("b1", "before", 4.0), ("a1", "after", 7.0), ("a2", "after", 9.0), ("b2", "before", 4.0)):
+        d = tmp_path / label
+        d.mkdir()
+        _write(d, "timing.json", {**TIMING, "episodes_per_min": rate})
+    return tmp_path
+
+
+def test_note_shows_the_figures_of_the_files(folder):
+    text = render_note(folder)
+    assert "| `training.json` | 2 | bf16, batch 32, channels_last | 30.2 | 90.8 | **3.00** | 1.78 |" in text
+    assert "| 1.25 |" in text  # the load average recorded with the run
+    assert "**2.00**" in text and "wrist 0.2231" in text
+    _write(folder, "sim.json", {"env_steps_per_s": 30.0, "stock_steps_per_s": 20.0, "ratio": 1.5})
+    assert "**1.50**" in render_note(folder) and "**2.00**" not in render_note(folder)
+
+
+def test_eval_speed_ratio_is_computed_from_the_runs(folder):
+    runs = [(n, c, folder / n) for n, c in (("b1", "before"), ("a1", "after"), ("a2", "after"), ("b2", "before"))]
+    main([str(folder), *sum((["--eval-run", n, c, str(d)] for n, c, d in runs), []), "--eval-design", "same ckpt"])
+    record = json.loads((folder / "eval_speed.json").read_text())
+    assert [r["episodes_per_min"] for r in record["runs"]] == [4.0, 7.0, 9.0, 4.0]
+    note = (folder / "NOTE.md").read_text()
+    assert "**2.00x**" in note and "same ckpt" in note  # (7 + 9) / 2 over (4 + 4) / 2
+    assert not (folder / "NOTE.md.tmp").exists()
+
+
+def test_bad_files_are_named(folder):
+    _write(folder, "training_bad.json", {"ratio": 2.0})
+    with pytest.raises(ValueError, match="training_bad.json lacks"):
+        render_note(folder)
+    with pytest.raises(ValueError, match="'later'"):
+        eval_speed_record([("x", "later", folder / "b1")], "")
