@@ -125,7 +125,7 @@ policies:
 # One trainer for every policy (training/trainer.py: TrainerConfig documents each field).
 trainer:
   epochs: 1000
-  batch_size: 32              # paper table: 8, release: 64; 32 in bf16: 2.2x the samples/s of 8 in fp32 (results/benchmarks)
+  batch_size: 32              # paper table: 8, release: 64; 32 in bf16 (samples/s against 8 in fp32: results/benchmarks/NOTE.md)
   lr: 2.0e-4                  # paper: 1e-5 for 2000 epochs; a CPU budget needs more (x2 = sqrt of the batch's x4)
   weight_decay: 1.0e-4
   lr_schedule: cosine
@@ -134,7 +134,7 @@ trainer:
   channels_last: true         # NHWC convolutions (oneDNN's fast layout)
   grad_clip_norm: 10.0
   time_budget_min: null       # a run of `budgets` stops at its group's budget (samples seen)
-  num_threads: 2              # both cores: 1.55x the samples/s of one thread (nothing else runs during training)
+  num_threads: 2              # both cores (nothing else runs during training)
   val_max_samples: 1000       # the validation pass on 1,000 evenly spaced samples (all 7k: ~1 min)
   eval_every_epochs: 1
   log_every_steps: 50

@@ -52,8 +52,9 @@ class PolicySpec:
     precision: the policy's forward in rollouts, the trainer's option (``policies.precision``):
         "auto" (the default: bf16 where the device computes it natively, fp32 elsewhere),
         "fp32" or "bf16"; the policy applies it (``Policy.set_inference_precision``: MT-ACT
-        casts its weights to bf16 once, the others autocast). MT-ACT's forward on 4 envs took
-        18 ms in bf16 weights against 35 ms in fp32 on the 2-core Xeon (29 ms under autocast).
+        casts its weights to bf16 once, the others autocast). On the 2-core Xeon, MT-ACT's forward
+        on 4 envs took about half fp32's time with bf16 weights (autocast's per-call casts eat
+        most of its gain at such a batch); ``training.benchmark --act`` times it.
         Weights are channels-last either way (oneDNN's fast convolution layout).
     """
 
