@@ -6,8 +6,10 @@ Both are forward + backward + AdamW on random batches of the default (``params.y
 config, data loading excluded (``--loader`` also times the RoboSet loader alone):
 
 * baseline: fp32, batch 8, contiguous (NCHW) tensors, torch's stock ``nn.MultiheadAttention`` and
-  ``nn.Dropout`` in place of ``policies.attention``'s (same parameters): the trainer as it was;
-* recipe: ``params.yaml``'s trainer section (precision, channels_last, batch size).
+  ``nn.Dropout`` in place of ``policies.attention``'s (same parameters) and AdamW's per-tensor
+  loop: the trainer as it was;
+* recipe: ``params.yaml``'s trainer section (precision, channels_last, batch size), the fused
+  AdamW of the trainer.
 
 They are timed in alternating rounds in one process, so machine load hits both alike; the
 figures are the medians over the rounds. Also printed: the model's FLOPs per training sample
@@ -88,7 +90,8 @@ class _Recipe:
         self.batch_size = batch_size
         cfg = self.policy.config
         self.batch = _batch(cfg, batch_size, cfg.image_hw or (72, 128))
-        self.opt = torch.optim.AdamW(self.policy.parameters(), lr=1e-5)
+        # the trainer's fused AdamW; the baseline's stock per-tensor loop, as the trainer was
+        self.opt = torch.optim.AdamW(self.policy.parameters(), lr=1e-5, fused=not stock_modules)
         self.loss = torch.compile(self.policy.loss) if compile else self.policy.loss
         self.policy.train()
 
@@ -152,8 +155,8 @@ def loader_samples_per_s(data_dirs: Sequence[str], study: Mapping[str, Any], bat
     return batches * batch_size / (time.perf_counter() - t0)
 
 
-def benchmark(params: Mapping[str, Any], trainer: Mapping[str, Any], rounds: int = 4, steps: int = 3,
-              warmup: int = 1, compile: bool = False, budget_s: float | None = 100.0) -> dict[str, Any]:
+def benchmark(params: Mapping[str, Any], trainer: Mapping[str, Any], rounds: int = 6, steps: int = 3,
+              warmup: int = 1, compile: bool = False, budget_s: float | None = 60.0) -> dict[str, Any]:
     """Baseline and recipe timed in up to ``rounds`` alternating rounds of ``steps`` steps each;
     no round starts once ``budget_s`` seconds of rounds have passed (at least one runs), so the
     benchmark ends in bounded time on a loaded machine."""
@@ -220,10 +223,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m roboagent_study.training.benchmark", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--params", default=None, help="params.yaml (default: the one above the working folder)")
-    parser.add_argument("--rounds", type=int, default=4)
+    parser.add_argument("--rounds", type=int, default=6)
     parser.add_argument("--steps", type=int, default=3, help="steps per round and recipe")
     parser.add_argument("--threads", type=int, default=None, help="torch threads (default: the trainer's num_threads)")
-    parser.add_argument("--budget-s", type=float, default=100.0,
+    parser.add_argument("--budget-s", type=float, default=60.0,
                         help="start no timing round after this many seconds (the run ends in bounded time)")
     parser.add_argument("--compile", action="store_true", help="also torch.compile the recipe's loss")
     parser.add_argument("--loader", nargs="*", default=None, metavar="DIR",

@@ -316,7 +316,8 @@ class Trainer:
         bb = [p for p in policy.backbone_parameters() if p.requires_grad]
         if bb:
             groups.append({"params": bb, "lr": cfg.backbone_lr if cfg.backbone_lr is not None else cfg.lr})
-        self.optimizer = torch.optim.AdamW(groups, lr=cfg.lr, weight_decay=cfg.weight_decay)
+        # fused: one kernel per step instead of a loop over the tensors, the same update
+        self.optimizer = torch.optim.AdamW(groups, lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
         self._budget_clock = 0.0  # wall seconds the cosine follows under a time budget
         self.scheduler = torch.optim.lr_scheduler.LambdaLR(
             self.optimizer,
