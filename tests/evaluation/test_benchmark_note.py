@@ -19,7 +19,7 @@ def folder(tmp_path):
     _write(tmp_path, "training.json", {
         "baseline_samples_per_s": 30.25, "samples_per_s": 90.75, "ratio": 3.0, "threads": 2,
         "recipe": {"precision_resolved": "bf16", "batch_size": 32, "channels_last": True},
-        "flops_per_sample": 1.78e9, "baseline_peak_fraction": 0.1, "recipe_peak_fraction": 0.15,
+        "flops_per_sample": 1.78e9, "loader_samples_per_s": 150.5, "baseline_peak_fraction": 0.1, "recipe_peak_fraction": 0.15,
         "peak_definition": "threads x clock", "clock_ghz": 2.6,
         "load": ["12:00:00 up 1:00,  0 user,  load average: 1.25, 2.00, 3.00"]})
     _write(tmp_path, "sim.json", {"env_steps_per_s": 41.5, "stock_steps_per_s": 20.75, "ratio": 2.0,
@@ -36,6 +36,7 @@ def test_note_shows_the_figures_of_the_files(folder):
     text = render_note(folder)
     assert "| `training.json` | 2 | bf16, batch 32, channels_last | 30.2 | 90.8 | **3.00** | 1.78 |" in text
     assert "| 1.25 |" in text  # the load average recorded with the run
+    assert "150.5 samples/s, against the recipe's 90.8" in text
     assert "**2.00**" in text and "wrist 0.2231" in text
     _write(folder, "sim.json", {"env_steps_per_s": 30.0, "stock_steps_per_s": 20.0, "ratio": 1.5})
     assert "**1.50**" in render_note(folder) and "**2.00**" not in render_note(folder)

@@ -66,6 +66,12 @@ def training_section(files: Sequence[Path]) -> list[str]:
         out.append(f"| `{f.name}` | {r['threads']} | {recipe} | {r['baseline_samples_per_s']:.1f} | "
                    f"{r['samples_per_s']:.1f} | **{r['ratio']:.2f}** | {r['flops_per_sample'] / 1e9:.2f} | "
                    f"{_pct(r.get('baseline_peak_fraction'))} / {_pct(r.get('recipe_peak_fraction'))} | {_load_avg(r)} |")
+    for f in files:
+        r = _load(f)
+        if "loader_samples_per_s" in r:
+            out += ["", f"Data loader alone (`{f.name}`, `--loader`, in-process at the recipe's batch "
+                        f"{r['recipe'].get('batch_size')}): {r['loader_samples_per_s']:.1f} samples/s, against the "
+                        f"recipe's {r['samples_per_s']:.1f} in the same run."]
     r = _load(files[-1])
     if r.get("peak_definition"):
         out += ["", f"Peak: {r['peak_definition']}, clock {r.get('clock_ghz')} GHz."]

@@ -146,12 +146,24 @@ def loader_samples_per_s(data_dirs: Sequence[str], study: Mapping[str, Any], bat
     data = {k: v for k, v in (study.get("training_data") or {}).items() if k != "dirs"}
     chunk = int(study["policies"]["mt_act"].get("chunk_size", 20))
     bundle = build_datasets(data, list(data_dirs), chunk_size=chunk)
-    loader = iter(DataLoader(bundle.train, batch_size=batch_size, shuffle=True,
-                             generator=torch.Generator().manual_seed(0)))
-    next(loader)
+    loader = DataLoader(bundle.train, batch_size=batch_size, shuffle=True, drop_last=True,
+                        generator=torch.Generator().manual_seed(0))
+    if len(loader) == 0:
+        raise ValueError(f"{list(data_dirs)} hold {len(bundle.train)} training samples, fewer than a batch of {batch_size}")
+    batches_of = iter(loader)
+
+    def next_batch():
+        nonlocal batches_of
+        try:
+            return next(batches_of)
+        except StopIteration:  # a small data set: another epoch
+            batches_of = iter(loader)
+            return next(batches_of)
+
+    next_batch()
     t0 = time.perf_counter()
     for _ in range(batches):
-        next(loader)
+        next_batch()
     return batches * batch_size / (time.perf_counter() - t0)
 
 
