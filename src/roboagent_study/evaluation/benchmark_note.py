@@ -69,7 +69,8 @@ def training_section(files: Sequence[Path]) -> list[str]:
     for f in files:
         r = _load(f)
         if "loader_samples_per_s" in r:
-            out += ["", f"Data loader alone (`{f.name}`, `--loader`, in-process at the recipe's batch "
+            data = ", ".join(r.get("loader_data") or []) or "n/a"
+            out += ["", f"Data loader alone (`{f.name}`, `--loader {data}`, in-process at the recipe's batch "
                         f"{r['recipe'].get('batch_size')}): {r['loader_samples_per_s']:.1f} samples/s, against the "
                         f"recipe's {r['samples_per_s']:.1f} in the same run."]
     r = _load(files[-1])

@@ -257,6 +257,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     params = dict(study["policies"]["mt_act"])
     out = benchmark(params, trainer, args.rounds, args.steps, compile=args.compile, budget_s=args.budget_s)
     if args.loader is not None:
+        out["loader_data"] = list(args.loader)
         out["loader_samples_per_s"] = loader_samples_per_s(args.loader, study, int(trainer["batch_size"]))
     if args.act:
         out["act_ms_fp32"] = act_latency_ms(params)
