@@ -44,3 +44,18 @@ def test_trains_on_roboset_files(tiny_params, tiny_trainer_config, tmp_path):
         build_datasets({"chunk_size": 20}, root, chunk_size=5)
     with pytest.raises(ValueError, match=r"unknown DatasetConfig option\(s\) \['val_frac'\]"):
         build_datasets({"val_frac": 0.1}, root, chunk_size=5)
+
+
+def test_loader_benchmark_runs_more_batches_than_one_epoch_holds(tmp_path):
+    from roboagent_study.training.benchmark import loader_samples_per_s
+
+    root = tmp_path / "roboset"
+    write_trials(trial_path(root, "baking_prep", "slide_open_drawer", 1, stamp="20240101-000000"),
+                 [_trial(k) for k in range(2)],
+                 {"task_name": "slide_open_drawer", "instruction": "slide open drawer", "activity": "baking_prep"})
+    study = {"training_data": {"kind": "roboset", "val_fraction": 0.0}, "policies": {"mt_act": {"chunk_size": 5}}}
+    # 24 samples: 6 batches of 4 per epoch, 30 asked for
+    assert loader_samples_per_s([str(root)], study, batch_size=4, batches=30,
+                                dataset_kwargs={"embed_fn": _embed}) > 0
+    with pytest.raises(ValueError, match="fewer than a batch of 64"):
+        loader_samples_per_s([str(root)], study, batch_size=64, dataset_kwargs={"embed_fn": _embed})

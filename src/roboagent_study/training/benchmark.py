@@ -136,7 +136,7 @@ def peak_flops(precision: str, threads: int) -> float | None:
 
 
 def loader_samples_per_s(data_dirs: Sequence[str], study: Mapping[str, Any], batch_size: int,
-                         batches: int = 30) -> float:
+                         batches: int = 30, dataset_kwargs: Mapping[str, Any] | None = None) -> float:
     """Samples/s of the training data loader alone: the trainer's DataLoader (in-process, as
     ``num_workers: 0`` runs it) over the ``training_data`` section on ``data_dirs``."""
     from torch.utils.data import DataLoader
@@ -145,7 +145,7 @@ def loader_samples_per_s(data_dirs: Sequence[str], study: Mapping[str, Any], bat
 
     data = {k: v for k, v in (study.get("training_data") or {}).items() if k != "dirs"}
     chunk = int(study["policies"]["mt_act"].get("chunk_size", 20))
-    bundle = build_datasets(data, list(data_dirs), chunk_size=chunk)
+    bundle = build_datasets(data, list(data_dirs), chunk_size=chunk, dataset_kwargs=dict(dataset_kwargs or {}))
     loader = DataLoader(bundle.train, batch_size=batch_size, shuffle=True, drop_last=True,
                         generator=torch.Generator().manual_seed(0))
     if len(loader) == 0:
