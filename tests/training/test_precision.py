@@ -84,3 +84,9 @@ def test_resuming_in_another_precision_is_refused(monkeypatch, make_tiny_policy,
     with pytest.raises(ValueError, match=f"was trained in {recorded}"):
         Trainer(make_tiny_policy(), train, None, tiny_trainer_config(max_steps=2, precision="auto"), tmp_path,
                 resume=True)
+
+
+def test_the_optimizer_is_fused_adamw(make_tiny_policy, datasets, tiny_trainer_config, tmp_path):
+    train, val = datasets
+    trainer = Trainer(make_tiny_policy(), train, val, tiny_trainer_config(epochs=1), tmp_path)
+    assert isinstance(trainer.optimizer, torch.optim.AdamW) and trainer.optimizer.defaults["fused"]
