@@ -5,8 +5,11 @@
 Both are forward + backward + AdamW on random batches of the default (``params.yaml``) MT-ACT
 config, data loading excluded (``--loader`` also times the RoboSet loader alone):
 
-* baseline: fp32, batch 8, contiguous (NCHW) tensors: the trainer as it was;
-* recipe: ``params.yaml``'s trainer section (precision, channels_last, batch size).
+* baseline: fp32, batch 8, contiguous (NCHW) tensors, torch's stock ``nn.MultiheadAttention`` and
+  ``nn.Dropout`` in place of ``policies.attention``'s (same parameters) and AdamW's per-tensor
+  loop: the trainer as it was;
+* recipe: ``params.yaml``'s trainer section (precision, channels_last, batch size), the fused
+  AdamW of the trainer.
 
 They are timed in alternating rounds in one process, so machine load hits both alike; the
 figures are the medians over the rounds. Also printed: the model's FLOPs per training sample
@@ -35,11 +38,12 @@ import torch
 from roboagent_study.constants import POLICY_CAMERA_ORDER, RGB_KEYS
 from roboagent_study.policies import make_policy
 from roboagent_study.policies.base import config_to_dict
+from roboagent_study.policies.attention import Dropout, MultiheadAttention
 from roboagent_study.policies.mt_act import MTACTConfig
 from roboagent_study.policies.precision import autocast, resolve_precision
 
 IDENTITY_STATS = {"action_mean": [0.0] * 8, "action_std": [1.0] * 8, "qpos_mean": [0.0] * 7, "qpos_std": [1.0] * 7}
-BASELINE = {"precision": "fp32", "channels_last": False, "batch_size": 8}
+BASELINE = {"precision": "fp32", "channels_last": False, "batch_size": 8, "stock_modules": True}
 FLOPS_PER_CYCLE = {"fp32": 64, "bf16": 128}  # per core: 2 AVX-512 FMA ports x 16 lanes x 2 (bf16: 2x)
 
 
@@ -55,20 +59,39 @@ def _batch(cfg: MTACTConfig, batch_size: int, hw: tuple[int, int]) -> dict[str, 
     }
 
 
+def use_stock_modules(module: torch.nn.Module) -> torch.nn.Module:
+    """Swap ``policies.attention``'s modules in ``module`` (in place) for torch's stock ones with the
+    same parameters: the model as the trainer ran it before them."""
+    for name, child in list(module.named_children()):
+        if isinstance(child, MultiheadAttention):
+            stock = torch.nn.MultiheadAttention(child.embed_dim, child.num_heads, dropout=child.dropout,
+                                                batch_first=True)
+            stock.load_state_dict(child.state_dict())
+            setattr(module, name, stock.train(child.training))
+        elif isinstance(child, Dropout):
+            setattr(module, name, torch.nn.Dropout(child.p))
+        else:
+            use_stock_modules(child)
+    return module
+
+
 class _Recipe:
     """A policy, its optimizer and a batch, ready to take timed training steps."""
 
     def __init__(self, params: Mapping[str, Any], precision: str, channels_last: bool, batch_size: int,
-                 compile: bool = False):
+                 compile: bool = False, stock_modules: bool = False):
         torch.manual_seed(0)
         self.policy = make_policy("mt_act", params, IDENTITY_STATS)
+        if stock_modules:
+            use_stock_modules(self.policy)
         if channels_last:
             self.policy.to(memory_format=torch.channels_last)
         self.precision = resolve_precision(precision, "cpu")
         self.batch_size = batch_size
         cfg = self.policy.config
         self.batch = _batch(cfg, batch_size, cfg.image_hw or (72, 128))
-        self.opt = torch.optim.AdamW(self.policy.parameters(), lr=1e-5)
+        # the trainer's fused AdamW; the baseline's stock per-tensor loop, as the trainer was
+        self.opt = torch.optim.AdamW(self.policy.parameters(), lr=1e-5, fused=not stock_modules)
         self.loss = torch.compile(self.policy.loss) if compile else self.policy.loss
         self.policy.train()
 
@@ -113,7 +136,7 @@ def peak_flops(precision: str, threads: int) -> float | None:
 
 
 def loader_samples_per_s(data_dirs: Sequence[str], study: Mapping[str, Any], batch_size: int,
-                         batches: int = 30) -> float:
+                         batches: int = 30, dataset_kwargs: Mapping[str, Any] | None = None) -> float:
     """Samples/s of the training data loader alone: the trainer's DataLoader (in-process, as
     ``num_workers: 0`` runs it) over the ``training_data`` section on ``data_dirs``."""
     from torch.utils.data import DataLoader
@@ -122,18 +145,30 @@ def loader_samples_per_s(data_dirs: Sequence[str], study: Mapping[str, Any], bat
 
     data = {k: v for k, v in (study.get("training_data") or {}).items() if k != "dirs"}
     chunk = int(study["policies"]["mt_act"].get("chunk_size", 20))
-    bundle = build_datasets(data, list(data_dirs), chunk_size=chunk)
-    loader = iter(DataLoader(bundle.train, batch_size=batch_size, shuffle=True,
-                             generator=torch.Generator().manual_seed(0)))
-    next(loader)
+    bundle = build_datasets(data, list(data_dirs), chunk_size=chunk, dataset_kwargs=dict(dataset_kwargs or {}))
+    loader = DataLoader(bundle.train, batch_size=batch_size, shuffle=True, drop_last=True,
+                        generator=torch.Generator().manual_seed(0))
+    if len(loader) == 0:
+        raise ValueError(f"{list(data_dirs)} hold {len(bundle.train)} training samples, fewer than a batch of {batch_size}")
+    batches_of = iter(loader)
+
+    def next_batch():
+        nonlocal batches_of
+        try:
+            return next(batches_of)
+        except StopIteration:  # a small data set: another epoch
+            batches_of = iter(loader)
+            return next(batches_of)
+
+    next_batch()
     t0 = time.perf_counter()
     for _ in range(batches):
-        next(loader)
+        next_batch()
     return batches * batch_size / (time.perf_counter() - t0)
 
 
-def benchmark(params: Mapping[str, Any], trainer: Mapping[str, Any], rounds: int = 4, steps: int = 3,
-              warmup: int = 1, compile: bool = False, budget_s: float | None = 100.0) -> dict[str, Any]:
+def benchmark(params: Mapping[str, Any], trainer: Mapping[str, Any], rounds: int = 6, steps: int = 3,
+              warmup: int = 1, compile: bool = False, budget_s: float | None = 60.0) -> dict[str, Any]:
     """Baseline and recipe timed in up to ``rounds`` alternating rounds of ``steps`` steps each;
     no round starts once ``budget_s`` seconds of rounds have passed (at least one runs), so the
     benchmark ends in bounded time on a loaded machine."""
@@ -181,7 +216,7 @@ def act_latency_ms(params: Mapping[str, Any], precision: str = "fp32", channels_
     policy = make_policy("mt_act", params, IDENTITY_STATS).eval()
     if channels_last:
         policy.to(memory_format=torch.channels_last)
-    policy.inference_precision = resolve_precision(precision, "cpu")
+    policy.set_inference_precision(resolve_precision(precision, "cpu"))
     hw = policy.config.image_hw or (72, 128)
     rng = np.random.default_rng(0)
     obs = {RGB_KEYS[c]: rng.integers(0, 256, (*hw, 3), dtype=np.uint8) for c in POLICY_CAMERA_ORDER}
@@ -200,10 +235,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m roboagent_study.training.benchmark", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--params", default=None, help="params.yaml (default: the one above the working folder)")
-    parser.add_argument("--rounds", type=int, default=4)
+    parser.add_argument("--rounds", type=int, default=6)
     parser.add_argument("--steps", type=int, default=3, help="steps per round and recipe")
     parser.add_argument("--threads", type=int, default=None, help="torch threads (default: the trainer's num_threads)")
-    parser.add_argument("--budget-s", type=float, default=100.0,
+    parser.add_argument("--budget-s", type=float, default=60.0,
                         help="start no timing round after this many seconds (the run ends in bounded time)")
     parser.add_argument("--compile", action="store_true", help="also torch.compile the recipe's loss")
     parser.add_argument("--loader", nargs="*", default=None, metavar="DIR",
@@ -222,6 +257,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     params = dict(study["policies"]["mt_act"])
     out = benchmark(params, trainer, args.rounds, args.steps, compile=args.compile, budget_s=args.budget_s)
     if args.loader is not None:
+        out["loader_data"] = list(args.loader)
         out["loader_samples_per_s"] = loader_samples_per_s(args.loader, study, int(trainer["batch_size"]))
     if args.act:
         out["act_ms_fp32"] = act_latency_ms(params)

@@ -32,6 +32,7 @@ interface (batch checks, loss, normalisation of observations, chunk execution).
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -41,6 +42,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
+from roboagent_study.policies.attention import Dropout, MultiheadAttention
 from roboagent_study.policies.base import (
     ACTION_PAD,
     ACTIONS,
@@ -162,16 +164,16 @@ def sine_embedding_1d(length: int, dim: int) -> Tensor:
 # ---------------------------------------------------------------------------------------------
 class _FeedForward(nn.Sequential):
     def __init__(self, d: int, ff: int, dropout: float):
-        super().__init__(nn.Linear(d, ff), nn.ReLU(), nn.Dropout(dropout), nn.Linear(ff, d))
+        super().__init__(nn.Linear(d, ff), nn.ReLU(), Dropout(dropout), nn.Linear(ff, d))
 
 
 class EncoderLayer(nn.Module):
     def __init__(self, d: int, heads: int, ff: int, dropout: float, pre_norm: bool):
         super().__init__()
-        self.self_attn = nn.MultiheadAttention(d, heads, dropout=dropout, batch_first=True)
+        self.self_attn = MultiheadAttention(d, heads, dropout)
         self.ff = _FeedForward(d, ff, dropout)
         self.norm1, self.norm2 = nn.LayerNorm(d), nn.LayerNorm(d)
-        self.drop1, self.drop2 = nn.Dropout(dropout), nn.Dropout(dropout)
+        self.drop1, self.drop2 = Dropout(dropout), Dropout(dropout)
         self.pre_norm = pre_norm
 
     def forward(self, x: Tensor, pos: Tensor, key_padding_mask: Tensor | None = None) -> Tensor:
@@ -190,11 +192,11 @@ class EncoderLayer(nn.Module):
 class DecoderLayer(nn.Module):
     def __init__(self, d: int, heads: int, ff: int, dropout: float, pre_norm: bool):
         super().__init__()
-        self.self_attn = nn.MultiheadAttention(d, heads, dropout=dropout, batch_first=True)
-        self.cross_attn = nn.MultiheadAttention(d, heads, dropout=dropout, batch_first=True)
+        self.self_attn = MultiheadAttention(d, heads, dropout)
+        self.cross_attn = MultiheadAttention(d, heads, dropout)
         self.ff = _FeedForward(d, ff, dropout)
         self.norm1, self.norm2, self.norm3 = nn.LayerNorm(d), nn.LayerNorm(d), nn.LayerNorm(d)
-        self.drop1, self.drop2, self.drop3 = nn.Dropout(dropout), nn.Dropout(dropout), nn.Dropout(dropout)
+        self.drop1, self.drop2, self.drop3 = Dropout(dropout), Dropout(dropout), Dropout(dropout)
         self.pre_norm = pre_norm
 
     def forward(self, x: Tensor, memory: Tensor, query_pos: Tensor, memory_pos: Tensor) -> Tensor:
@@ -303,7 +305,7 @@ class MTACT(nn.Module):
         """uint8 images (B, V, 3, H, W) -> tokens (B, V*h*w, D) and their positions (1, V*h*w, D)."""
         c = self.config
         b, v = images.shape[:2]
-        x = images.flatten(0, 1).float().div_(255.0)
+        x = images.flatten(0, 1).to(self.image_mean.dtype).div_(255.0)  # the weights' dtype (bf16 weights in rollouts)
         x = (x - self.image_mean) / self.image_std
         cond = lang_emb.repeat_interleave(v, dim=0) if (c.film and lang_emb is not None) else None
         # All views go through the shared backbone as one batch, so BatchNorm's training
@@ -321,7 +323,7 @@ class MTACT(nn.Module):
             pos = sine_embedding_2d(h, w, d, feat.device).repeat(1, v, 1)
         else:  # default (a deviation): positions run across the joined views, so views differ
             pos = sine_embedding_2d(h, v * w, d, feat.device)
-        return feat, pos.reshape(1, h * v * w, d)
+        return feat, pos.reshape(1, h * v * w, d).to(feat.dtype)
 
     def forward(
         self,
@@ -420,6 +422,16 @@ class MTACTPolicy(Policy):
     def reset(self) -> None:
         self.executor.reset()
 
+    def set_inference_precision(self, precision: str) -> None:
+        """bf16: the network's weights become bf16 once (no autocast), which halved ``act`` at a
+        4-env batch on the 2-core Xeon where autocast's per-call casts made it slower than fp32.
+        The normaliser stays fp32; the policy is then for rollouts only (``loss`` needs fp32)."""
+        super().set_inference_precision(precision)
+        self.model.to(torch.bfloat16 if precision == "bf16" else torch.float32)
+
+    def inference_autocast(self):
+        return contextlib.nullcontext()  # the weights' dtype is the precision (see above)
+
     @torch.no_grad()
     def predict_chunk(self, images: Tensor, qpos: Tensor, lang: Tensor | None) -> Tensor:
         """Normalised chunk (N, H, action_dim) from uint8 images (N, V, 3, H, W), *normalised*
@@ -428,13 +440,13 @@ class MTACTPolicy(Policy):
         was_training = self.training
         self.eval()
         try:
-            dev = self.device
-            lang = lang.to(dev, torch.float32) if (lang is not None and self.config.use_language) else None
+            dev, dtype = self.device, self.model.image_mean.dtype  # fp32, or bf16 for bf16 weights
+            lang = lang.to(dev, dtype) if (lang is not None and self.config.use_language) else None
             with self.inference_autocast():
-                chunk, _, _ = self.model(images.to(dev), qpos.to(dev, torch.float32), lang)
+                chunk, _, _ = self.model(images.to(dev), qpos.to(dev, dtype), lang)
         finally:
             self.train(was_training)
-        return chunk.float()  # fp32 also under bf16 autocast: the executor aggregates chunks
+        return chunk.float()  # fp32 also from bf16: the executor aggregates chunks
 
     @torch.no_grad()
     def act_batch(self, obs: Mapping[str, Any]) -> np.ndarray:
