@@ -311,7 +311,9 @@ report:
   heat_soup: {single_task: [sta_flap_open_oven, sta_pick_bowl_table, sta_slide_in_bowl, sta_flap_close_oven],
               single_activity: heat_soup_multi, universal: mt_act}
   hyperparameter_runs: [mt_act, rt1]
-  training_time: {4: mt_act_4min, 10: mt_act_10min, final: mt_act}   # minutes -> eval (L1); final: the run's measured minutes
+  # minutes -> eval (L1); final: the run's measured minutes. Keys are strings: DVC sorts a params
+  # section's keys, and numbers and words do not sort together.
+  training_time: {"4": mt_act_4min, "10": mt_act_10min, final: mt_act}
   data_size: {}               # trajectory fraction -> eval (L1); the data-size runs are off by default (runs)
   time_budget_min: 180        # the issue's budget for the whole default study on 2 cores
 

@@ -72,3 +72,23 @@ def test_scale_variable_is_refused_inside_a_dvc_stage(monkeypatch):
     assert load_params(PARAMS, "smoke")["scale"] == "smoke"  # an explicit --scale is in the stage's cmd
     monkeypatch.setenv("ROBOAGENT_SCALE", "default")  # the recorded scale: nothing is hidden
     assert load_params(PARAMS)["scale"] == "default"
+
+
+def test_every_params_mapping_has_keys_dvc_can_sort():
+    """DVC sorts each params section's keys when it records them in dvc.lock: a mapping with
+    both number and word keys (e.g. ``{4: a, final: b}``) fails every stage that lists it."""
+    import yaml
+
+    def walk(node, where):
+        if isinstance(node, dict):
+            try:
+                sorted(node)
+            except TypeError:
+                raise AssertionError(f"params.yaml {where}: keys of mixed types {list(node)}") from None
+            for k, v in node.items():
+                walk(v, f"{where}.{k}" if where else str(k))
+        elif isinstance(node, list):
+            for i, v in enumerate(node):
+                walk(v, f"{where}[{i}]")
+
+    walk(yaml.safe_load(PARAMS.read_text()), "")
