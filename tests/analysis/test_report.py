@@ -286,6 +286,14 @@ def test_augmentation_helps_every_activity_most_in_the_named_three():
     assert v["aug_every_activity"].verdict == FAILS
 
 
+def test_activities_at_zero_on_both_sides_are_not_ranked():
+    """0% against 0% everywhere has no relative gain: no top 3 to name, so (b) is not evaluable
+    (it read "does not hold" from ranking ties at zero)."""
+    _, v = judge(per_task("mt_act", "L1", {}, 0) + per_task("mt_act_noaug", "L1", {}, 0))
+    b = next(c for c in v["aug_every_activity"].checks if c.what.startswith("(b)"))
+    assert b.verdict == NOT_EVALUABLE and v["aug_every_activity"].verdict == NOT_EVALUABLE
+
+
 def test_missing_evaluations_are_not_evaluated_never_an_error():
     tables, v = judge([])
     assert all(x.verdict == NOT_EVALUATED for x in v.values())

@@ -429,7 +429,8 @@ def _no_aug_baselines_fail(e, cfg, values):
         "per activity, the difference MT-ACT minus MT-ACT without augmentation on their common episodes of the "
         "activity's tasks at L1-L3. (a) every activity improves: each activity a better-or-worse comparison, "
         "combined by the compound rule. (b) the three largest relative gains (point estimates) are Making Tea, "
-        "Stow Bowl and Heat Soup: **holds** if all three are the top 3, **partly** if two are. Fewer than 6 "
+        "Stow Bowl and Heat Soup: **holds** if all three are the top 3, **partly** if two are; only activities with a "
+        "relative gain are ranked (0% against 0% has none), and fewer than 3 leave (b) not evaluable. Fewer than 6 "
         "activities evaluated leaves (b) at most partly. Combined by the compound rule.")
 def _aug_every_activity(e, cfg, values):
     res = _Result()
@@ -453,8 +454,13 @@ def _aug_every_activity(e, cfg, values):
     v = combine(verdicts)
     res.check("(a) augmentation improves every activity", PARTLY if v == HOLDS and not complete else v,
               f"{verdicts.count(HOLDS)} of {len(verdicts)} evaluated activities improve significantly")
-    key = {a: (-math.inf if math.isnan(r) else r) for a, r in gains.items()}
-    top = sorted(key, key=key.get, reverse=True)[:3]
+    ranked = {a: r for a, r in gains.items() if not math.isnan(r)}  # 0% against 0% has no relative gain
+    if len(ranked) < 3:
+        res.check("(b) largest relative gains: Making Tea, Stow Bowl, Heat Soup", NOT_EVALUABLE,
+                  f"{len(ranked)} of {len(gains)} evaluated activities have a relative gain (the rest are 0% on both "
+                  "sides): no top 3 to rank")
+        return res
+    top = sorted(ranked, key=ranked.get, reverse=True)[:3]
     k = len(set(top) & {"making_tea", "stow_bowl", "heat_soup"})
     v = HOLDS if k == 3 else PARTLY if k == 2 else FAILS
     res.check("(b) largest relative gains: Making Tea, Stow Bowl, Heat Soup", PARTLY if v == HOLDS and not complete
