@@ -216,10 +216,10 @@ def test_claims_with_smoke_evaluations_are_judged(smoke_run):
 def test_figures_have_their_axes_and_data(smoke_run):
     """Each figure, drawn from the smoke run's tables, has the panels its table calls for, and
     every panel shows data (bars, lines or points), not an empty frame or a 'not evaluated' note."""
-    from roboagent_study.analysis import study, study_figs
+    from roboagent_study.analysis import report, study, study_figs
 
     params = _smoke_params(smoke_run)
-    config = study.ReportConfig.from_dict(params["report"])
+    config = report.ReportConfig.from_dict(params["report"])
     from roboagent_study.reference import paper_numbers
 
     tables = study.study_tables(study.load_rows(smoke_run / "results" / "evaluation"), config, paper_numbers())
@@ -239,7 +239,10 @@ def test_figures_have_their_axes_and_data(smoke_run):
 
 
 def test_summary_lists_every_evaluation_and_run(smoke_run):
+    from roboagent_study.training.train import config_from_params
+
     params = _params(smoke_run)  # the stages DVC ran (a profile may name evals that are off)
+    smoke = _smoke_params(smoke_run)
     text = (smoke_run / "results" / "SUMMARY.md").read_text()
     assert "scale `smoke`" in text
     lines = [" ".join(line.split()) for line in text.splitlines()]
@@ -248,7 +251,8 @@ def test_summary_lists_every_evaluation_and_run(smoke_run):
             continue  # whole activities: their own table
         assert any(line.startswith(f"| {name} | {spec['run']} | L1 |") for line in lines), name
     for run in [*params["runs"], *params["plasticity_runs"], *params["finetune_runs"]]:
-        assert any(line.startswith(f"| {run} | ") and "| 6 |" in line for line in lines), run  # max_steps 6
+        steps = config_from_params(smoke, run)["trainer"]["max_steps"]  # the smoke budget, in steps
+        assert any(line.startswith(f"| {run} | ") and f"| {steps} |" in line for line in lines), (run, steps)
     assert "no result file" not in text.split("## Demonstrations")[1].split("##")[0]
 
 
