@@ -98,31 +98,21 @@ def _csv_text(rows: Iterable[Mapping[str, Any]], columns: tuple[str, ...]) -> st
 
 def write_rows_atomic(path: str | os.PathLike, rows: Iterable[Mapping[str, Any]],
                       columns: tuple[str, ...] = EPISODE_COLUMNS) -> Path:
-    """Write every row to ``path`` through a temporary file renamed into place: a reader (or a
-    kill) sees either the old file or the new one, never half a row."""
+    """Write every row to ``path`` atomically (``write_text_atomic``): a reader (or a kill) sees
+    either the old file or the new one, never half a row."""
+    return write_text_atomic(path, _csv_text(rows, columns), newline="")
+
+
+def write_text_atomic(path: str | os.PathLike, text: str, newline: str | None = None) -> Path:
+    """``text`` to ``path`` through a temporary file, synced and renamed into place (never half a file)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            fh.write(_csv_text(rows, columns))
+        with os.fdopen(fd, "w", newline=newline) as fh:
+            fh.write(text)
             fh.flush()
             os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
-
-
-def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
-    """``text`` to ``path`` through a temporary file renamed into place (never half a file)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
