@@ -70,27 +70,36 @@ plots:
         results/tables/training_time.csv: success_rate
 
 stages:
+  params:                       # what each stage reads of params.yaml, resolved at the scale (stage_params.py)
+    cmd: roboagent-study stage-params --out build/params
+    deps:
+      - src/roboagent_study/__init__.py
+      - src/roboagent_study/params.py
+      - src/roboagent_study/stage_params.py
+      - src/roboagent_study/evaluation/__init__.py
+      - src/roboagent_study/evaluation/results.py
+    params:
+      - params.yaml:            # all of it, here only: every stage depends on its file below instead
+    outs:
+      - build/params
+
   collect:
     cmd: roboagent-study collect
     deps:
+      - build/params/collect.json
       - src/roboagent_study/__init__.py
       - src/roboagent_study/constants.py
       - src/roboagent_study/params.py
       - src/roboagent_study/sim
       - src/roboagent_study/experts
       - src/roboagent_study/data
-    params:
-      - scale
-      - seed
-      - collect
-      - profiles.smoke.collect
-      - profiles.paper.collect
     outs:
       - data/roboset_sim
 
   dataset_report:
     cmd: roboagent-study notebook 01_dataset
     deps:
+      - build/params/dataset_report.json
       - data/roboset_sim
       - notebooks/01_dataset.py
       - reference
@@ -103,9 +112,6 @@ stages:
       - src/roboagent_study/data
       - src/roboagent_study/analysis/__init__.py
       - src/roboagent_study/analysis/dataset_figs.py
-    params:
-      - scale
-      - dataset_report
     outs:
       - build/notebooks/01_dataset.ipynb
       - results/dataset:
@@ -114,6 +120,7 @@ stages:
   augment:
     cmd: roboagent-study notebook 02_augmentation
     deps:
+      - build/params/augment.json
       - data/roboset_sim
       - notebooks/02_augmentation.py
       - src/roboagent_study/__init__.py
@@ -126,11 +133,6 @@ stages:
       - src/roboagent_study/augment
       - src/roboagent_study/analysis/__init__.py
       - src/roboagent_study/analysis/augmentation_figs.py
-    params:
-      - scale
-      - augment
-      - profiles.smoke.augment
-      - profiles.paper.augment
     outs:
       - data/augmented:
           persist: true       # an interrupted run resumes (the folder records its settings)
@@ -155,20 +157,13 @@ stages:
   collect_plasticity:           # the held-out new task's demonstrations (plasticity)
     cmd: roboagent-study collect --section plasticity.collect
     deps:
+      - build/params/collect_plasticity.json
       - src/roboagent_study/__init__.py
       - src/roboagent_study/constants.py
       - src/roboagent_study/params.py
       - src/roboagent_study/sim
       - src/roboagent_study/experts
       - src/roboagent_study/data
-    params:
-      - scale
-      - seed
-      - collect
-      - plasticity.collect
-      - profiles.smoke.collect
-      - profiles.smoke.plasticity
-      - profiles.paper.collect
     outs:
       - data/plasticity
 
@@ -177,6 +172,7 @@ stages:
       roboagent-study augment data/plasticity data/plasticity_aug --params params.yaml
       --section plasticity.augment --no-progress
     deps:
+      - build/params/augment_plasticity.json
       - data/plasticity
       - src/roboagent_study/__init__.py
       - src/roboagent_study/constants.py
@@ -184,13 +180,6 @@ stages:
       - src/roboagent_study/sim
       - src/roboagent_study/data
       - src/roboagent_study/augment
-    params:
-      - scale
-      - augment
-      - plasticity.augment
-      - profiles.smoke.augment
-      - profiles.smoke.plasticity
-      - profiles.paper.augment
     outs:
       - data/plasticity_aug
 
@@ -201,6 +190,7 @@ stages:
         roboagent-study train --from-params ${key} --run-dir runs/${key}
         && roboagent-study train-summary ${key} --metrics runs/${key}/metrics.csv --out results/training
       deps:
+        - build/params/train/${key}.json
         - data/roboset_sim
         - data/augmented
         - src/roboagent_study/__init__.py
@@ -209,24 +199,6 @@ stages:
         - src/roboagent_study/data
         - src/roboagent_study/policies
         - src/roboagent_study/training
-      params:
-        - scale
-        - runs.${key}
-        - policies.${item.policy}
-        - trainer
-        - training_data
-        - task_sets
-        - profiles.smoke.policies
-        - profiles.smoke.trainer
-        - profiles.smoke.training_data
-        - profiles.smoke.task_sets
-        - profiles.smoke.runs
-        - profiles.paper.policies
-        - profiles.paper.trainer
-        - budgets
-        - profiles.smoke.budgets
-        - profiles.paper.budgets
-        - profiles.paper.runs
       outs:
         - runs/${key}
         - results/training/${key}_metrics.csv:
@@ -242,6 +214,7 @@ stages:
         roboagent-study train --from-params ${key} --run-dir runs/${key}
         && roboagent-study train-summary ${key} --metrics runs/${key}/metrics.csv --out results/training
       deps:
+        - build/params/train_plasticity/${key}.json
         - data/plasticity
         - data/plasticity_aug
         - src/roboagent_study/__init__.py
@@ -250,21 +223,6 @@ stages:
         - src/roboagent_study/data
         - src/roboagent_study/policies
         - src/roboagent_study/training
-      params:
-        - scale
-        - plasticity_runs.${key}
-        - policies.${item.policy}
-        - trainer
-        - training_data
-        - profiles.smoke.policies
-        - profiles.smoke.trainer
-        - profiles.smoke.training_data
-        - profiles.paper.policies
-        - profiles.paper.trainer
-        - budgets
-        - profiles.smoke.budgets
-        - profiles.paper.budgets
-        - profiles.paper.plasticity_runs
       outs:
         - runs/${key}
         - results/training/${key}_metrics.csv:
@@ -280,6 +238,7 @@ stages:
         roboagent-study train --from-params ${key} --run-dir runs/${key}
         && roboagent-study train-summary ${key} --metrics runs/${key}/metrics.csv --out results/training
       deps:
+        - build/params/finetune/${key}.json
         - runs/${item.init_from}
         - data/roboset_sim
         - data/augmented
@@ -291,25 +250,6 @@ stages:
         - src/roboagent_study/data
         - src/roboagent_study/policies
         - src/roboagent_study/training
-      params:
-        - scale
-        - finetune_runs.${key}
-        - policies.${item.policy}
-        - trainer
-        - training_data
-        - task_sets
-        - profiles.smoke.policies
-        - profiles.smoke.trainer
-        - profiles.smoke.training_data
-        - profiles.smoke.task_sets
-        - profiles.smoke.runs
-        - profiles.paper.policies
-        - profiles.paper.trainer
-        - budgets
-        - profiles.smoke.budgets
-        - profiles.paper.budgets
-        - profiles.paper.runs
-        - profiles.paper.finetune_runs
       outs:
         - runs/${key}
         - results/training/${key}_metrics.csv:
@@ -323,6 +263,7 @@ stages:
     do:
       cmd: roboagent-study evaluate --from-params ${key} --no-resume --quiet
       deps:
+        - build/params/eval/${key}.json
         - runs/${item.run}
         - src/roboagent_study/__init__.py
         - src/roboagent_study/constants.py
@@ -333,14 +274,6 @@ stages:
         - src/roboagent_study/policies
         - src/roboagent_study/training
         - src/roboagent_study/evaluation
-      params:
-        - scale
-        - evals.${key}
-        - evaluation
-        - task_sets
-        - profiles.smoke.evaluation
-        - profiles.smoke.evals
-        - profiles.smoke.task_sets
       outs:
         - results/evaluation/${key}/episodes.csv:
             cache: false
@@ -360,6 +293,7 @@ stages:
     do:
       cmd: roboagent-study search --from-params ${key} --run-root runs/search_${key} --out results/search
       deps:
+        - build/params/search/${key}.json
         - data/roboset_sim
         - src/roboagent_study/__init__.py
         - src/roboagent_study/constants.py
@@ -367,26 +301,6 @@ stages:
         - src/roboagent_study/data
         - src/roboagent_study/policies
         - src/roboagent_study/training
-      params:
-        - scale
-        - searches.${key}
-        - runs.${item.run}
-        - policies
-        - trainer
-        - training_data
-        - task_sets
-        - profiles.smoke.searches
-        - profiles.smoke.policies
-        - profiles.smoke.trainer
-        - profiles.smoke.training_data
-        - profiles.smoke.task_sets
-        - profiles.smoke.runs
-        - profiles.paper.policies
-        - profiles.paper.trainer
-        - budgets
-        - profiles.smoke.budgets
-        - profiles.paper.budgets
-        - profiles.paper.runs
       outs:
         - runs/search_${key}
         - results/search/${key}.csv:
@@ -397,6 +311,7 @@ stages:
   audit:                        # does each task need the policy? (hold / random / expert stand-ins)
     cmd: roboagent-study audit --from-params --quiet
     deps:
+      - build/params/audit.json
       - src/roboagent_study/__init__.py
       - src/roboagent_study/constants.py
       - src/roboagent_study/params.py
@@ -406,10 +321,6 @@ stages:
       - src/roboagent_study/policies
       - src/roboagent_study/training
       - src/roboagent_study/evaluation
-    params:
-      - scale
-      - audit
-      - profiles.smoke.audit
     outs:
       - results/audit:
           cache: false
@@ -417,6 +328,7 @@ stages:
   report:
     cmd: roboagent-study notebook 05_report
     deps:
+      - build/params/report.json
       - results/evaluation
       - results/training
       - results/search
@@ -442,43 +354,6 @@ stages:
       - src/roboagent_study/training
       - src/roboagent_study/evaluation
       - src/roboagent_study/analysis
-    params:
-      - scale
-      - report
-      - policies
-      - trainer
-      - runs                  # the hyper-parameter table resolves the runs' configs
-      - training_data
-      - task_sets
-      - collect.out
-      - augment
-      - audit.out
-      - profiles.smoke.audit
-      - plasticity
-      - profiles.smoke.report
-      - profiles.smoke.policies
-      - profiles.smoke.trainer
-      - profiles.smoke.runs
-      - profiles.smoke.training_data
-      - profiles.smoke.task_sets
-      - profiles.smoke.augment
-      - profiles.smoke.collect
-      - profiles.smoke.plasticity
-      - profiles.paper.report
-      - profiles.paper.policies
-      - profiles.paper.trainer
-      - budgets
-      - profiles.smoke.budgets
-      - profiles.paper.budgets
-      - plasticity_runs
-      - finetune_runs
-      - evals
-      - profiles.smoke.evals
-      - profiles.paper.plasticity_runs
-      - profiles.paper.finetune_runs
-      - profiles.paper.runs
-      - profiles.paper.augment
-      - profiles.paper.collect
     outs:
       - build/notebooks/05_report.ipynb
       - results/figures:

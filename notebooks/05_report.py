@@ -15,7 +15,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from roboagent_study.analysis import claims, protocol, report, study, study_figs, summary
+import dataclasses
+
+from roboagent_study.analysis import claims, generations, protocol, report, study, study_figs, summary
 from roboagent_study.augment.commands import PIPELINE_KEYS
 from roboagent_study.augment.config import AugmentConfig
 from roboagent_study.analysis.dataset_figs import save_figure, save_table
@@ -26,6 +28,17 @@ params = load_params(params_file, scale)
 config = report.ReportConfig.from_dict(params["report"])
 out = Path(config.out)
 paper = paper_numbers()
+
+# %% [markdown]
+# ## One generation?
+# Every evaluation read here must come from the current data, code and params: DVC's records of each
+# stage upstream of the report say so (`analysis/generations.py`). `report.generations: refuse` fails
+# on a mixed set; `mark` writes an interim report whose banner and labels mark every stale row.
+
+# %%
+gens = generations.check(".", stage="report", evaluation_dir=out / "evaluation")
+config = dataclasses.replace(config, stale=tuple(generations.enforce(gens, config.generations)))
+print(gens.markdown() or "one generation: every stage upstream of the report is up to date")
 
 # %% [markdown]
 # ## Episode rows, and the tables computed from them
@@ -87,7 +100,8 @@ print("\n".join(sections))
 # ## REPORT.md
 
 # %%
-text = report.render_report(tables, verdicts, config, params["scale"], figures, protocol=sections)
+text = report.render_report(tables, verdicts, config, params["scale"], figures, protocol=sections,
+                            banner=gens.markdown())
 print(report.write_report(out / "REPORT.md", text))
 
 # %% [markdown]

@@ -1,5 +1,5 @@
 """DVC tracks everything a stage reads: every project module its command imports, the reference
-facts, and the profile sections of every params section it lists.
+facts, and the params it reads (its file of `stage_params`, resolved at the scale).
 
 A stage's command (``roboagent-study SUB ...``) is parsed by the CLI's own parser to find the module
 of its handler; a notebook stage adds the notebook's imports. The closure follows every import
@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from roboagent_study import stage_params
 from roboagent_study.cli import build_parser
 
 REPO = Path(__file__).resolve().parents[1]
@@ -139,34 +140,24 @@ def test_stage_depends_on_every_module_it_imports(name, stage, key, item):
 
 
 @pytest.mark.parametrize("name,stage,key,item", STAGES, ids=[s[0] for s in STAGES])
-def test_stage_lists_the_profile_sections_of_its_params(name, stage, key, item):
-    """A profile overriding a section the stage reads changes the stage's input at that scale."""
-    profiles = _params()["profiles"]
-    listed = [_substitute(p, key, item) for p in stage.get("params", [])]
-    assert "scale" in listed, f"stage {name} does not list `scale`"
-    missing = []
-    for p in listed:
-        top = p.split(".")[0]
-        if top in ("scale", "profiles"):
-            continue
-        for profile, sections in profiles.items():
-            if top in (sections or {}) and not any(
-                    q in (f"profiles.{profile}", f"profiles.{profile}.{top}") or q.startswith(f"profiles.{profile}.{p}")
-                    for q in listed):
-                missing.append(f"profiles.{profile}.{top}")
-    assert not missing, f"stage {name} reads {sorted(set(missing))} (profiles of its params) but does not list them"
-    raw = _params()
-    absent = [p for p in listed if not _has_key(raw, p)]
-    assert not absent, f"stage {name} lists params that params.yaml lacks (DVC would refuse to run): {absent}"
+def test_stage_depends_on_its_resolved_params_file(name, stage, key, item):
+    """Only the `params` stage lists params (all of params.yaml); every other stage depends on the file
+    `stage_params` writes for it: what it reads, resolved at the scale (its profile overrides in)."""
+    base = name.split("@")[0]
+    if base == "params":
+        assert stage["params"] == [{"params.yaml": None}], "the params stage must track all of params.yaml"
+        assert stage["outs"] == [stage_params.OUT]
+        return
+    assert "params" not in stage, f"stage {name} lists params: DVC would copy them into dvc.lock again"
+    deps = [_substitute(d if isinstance(d, str) else next(iter(d)), key, item) for d in stage.get("deps", [])]
+    assert str(stage_params.stage_file(base, key)) in deps, f"stage {name} does not depend on its params file"
 
 
-def _has_key(tree: dict, dotted: str) -> bool:
-    node = tree
-    for part in dotted.split("."):
-        if not isinstance(node, dict) or part not in node:
-            return False
-        node = node[part]
-    return True
+def test_every_stage_has_its_keys_and_foreach_section():
+    dvc = _dvc()
+    assert set(stage_params.STAGE_KEYS) == set(dvc["stages"]) - {"params"}
+    foreach = {n: s["foreach"].strip("${} ") for n, s in dvc["stages"].items() if "foreach" in s}
+    assert foreach == stage_params.FOREACH
 
 
 def test_closure_sees_lazy_and_registry_imports():

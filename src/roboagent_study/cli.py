@@ -18,6 +18,7 @@ COMMAND_MODULES = (
     "roboagent_study.evaluation.commands",
     "roboagent_study.augment.commands",
     "roboagent_study.notebooks",
+    "roboagent_study.stage_params",
 )
 
 

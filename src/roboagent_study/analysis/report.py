@@ -19,6 +19,7 @@ import pandas as pd
 
 from ..evaluation.results import write_text_atomic
 from ..sim.tasks import TASKS
+from .generations import MODES as GENERATION_MODES
 from .claims import GENERAL_RULES, NOT_EVALUATED, VERDICTS, Verdict, fmt, paper_vs_ours, power_table, rate_of
 from .stats import Rate
 from .study import DEFAULT_ROLES, FINAL, HEAT_SOUP_KEYS, PLASTICITY_KEYS, SWEEPS
@@ -65,6 +66,10 @@ class ReportConfig:
         holds the sum of the measured stages against; None: no budget.
     seeds: eval -> the evals of the same run's other training seeds (``runs.<run>.seeds``), on
         the same episodes: the report shows the spread over seeds beside the eval's intervals.
+    generations: what the report does when its results are not one generation
+        (``analysis.generations``): ``refuse`` (fail, listing the stale evaluations) or ``mark`` (an
+        interim report: a banner lists them and every label of theirs reads "(stale)").
+    stale: the evals marked stale (set by the report from ``analysis.generations``, not a param).
     """
 
     out: str = "results"
@@ -80,8 +85,13 @@ class ReportConfig:
     roles: dict[str, str] = field(default_factory=lambda: dict(DEFAULT_ROLES))
     time_budget_min: float | None = None
     seeds: dict[str, list[str]] = field(default_factory=dict)
+    generations: str = "refuse"
+    stale: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        if self.generations not in GENERATION_MODES:
+            raise ValueError(f"report.generations must be one of {GENERATION_MODES}, got {self.generations!r}")
+        self.stale = tuple(str(e) for e in self.stale)
         seeds = {}
         for ev, others in dict(self.seeds or {}).items():
             if isinstance(others, str) or not isinstance(others, Sequence) or not others:
@@ -138,8 +148,9 @@ class ReportConfig:
         return cls(**section)
 
     def label(self, eval_name: str) -> str:
-        """The figure label of an eval: its ``main`` label, else its name."""
-        return self.main.get(eval_name, eval_name)
+        """The figure label of an eval: its ``main`` label, else its name; "(stale)" if it is."""
+        label = self.main.get(eval_name, eval_name)
+        return f"{label} (stale)" if eval_name in self.stale else label
 
     def baselines(self) -> list[str]:
         """The main evals that are neither MT-ACT nor MT-ACT without augmentation."""
@@ -278,15 +289,16 @@ def _budget_section(table: pd.DataFrame | None) -> list[str]:
 
 def render_report(tables: Mapping[str, pd.DataFrame], verdicts: Sequence[Verdict], cfg: ReportConfig, scale: str,
                   figures: Mapping[str, str] | None = None, generated: str | None = None,
-                  package_versions: Mapping[str, str] | None = None, protocol: Sequence[str] = ()) -> str:
+                  package_versions: Mapping[str, str] | None = None, protocol: Sequence[str] = (),
+                  banner: str = "") -> str:
     """REPORT.md's text. ``tables``: ``study.study_tables`` plus, where available,
     ``hyperparameters`` and ``run_times``; ``figures``: name -> path relative to the report;
     ``protocol``: Markdown sections on what the tasks and levels measure (``analysis.protocol``),
-    placed before the claims."""
+    placed before the claims; ``banner``: Markdown put first (``Generations.markdown``: mixed results)."""
     generated = generated or datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     vers = dict(package_versions or versions())
     counts = pd.Series([v.verdict for v in verdicts]).value_counts() if verdicts else pd.Series(dtype=int)
-    L = ["# RoboAgent / MT-ACT in simulation: the study report", "",
+    L = ["# RoboAgent / MT-ACT in simulation: the study report", "", *([banner] if banner else []),
          f"Generated {generated} at scale `{scale}`; " + ", ".join(f"{k} {v}" for k, v in vers.items()) + ".", "",
          "Every number below is computed from the saved per-episode rows (`evaluation/<eval>/episodes.csv`); a "
          "success rate is written `rate [95% Wilson interval] (successes/episodes)`. Claims: "

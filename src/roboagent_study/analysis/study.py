@@ -588,7 +588,8 @@ def evaluation_inventory(rows: pd.DataFrame, cfg: ReportConfig) -> pd.DataFrame:
     recs = []
     for ev, what in uses.items():
         sub = rows[rows["eval"] == ev] if ev in found else rows.iloc[:0]
-        recs.append({"eval": ev, "used_for": "; ".join(what), "found": ev in found, "episodes": len(sub),
+        recs.append({"eval": f"{ev} (stale)" if ev in cfg.stale else ev, "used_for": "; ".join(what),
+                     "found": ev in found, "episodes": len(sub),
                      "levels": " ".join(_present_order(sub["level"], ("train", *LEVELS))),
                      "conditions": " ".join(_present_order(sub["condition"], CONDITIONS)),
                      "kinds": " ".join(_present_order(sub["kind"], ("task", "activity")))})
