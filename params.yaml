@@ -321,6 +321,7 @@ profiles:
   smoke:
     augment:
       n: 1
+      workers: 1              # in-process (a few files: spawning workers costs more than it saves)
       measure: {tasks: [pick_butter_drawer], seeds: [0]}
     collect:
       tasks: [slide_open_drawer_l2r, pick_butter_drawer, flap_open_oven, pick_bowl_table, slide_in_bowl,
@@ -340,7 +341,7 @@ profiles:
       mt_act: {trainer: {snapshot_minutes: [1.0e-6, 2.0e-6]}}   # due at once: the snapshot evals run too
     report: {time_budget_min: 10}
     audit: {tasks: [slide_open_drawer_l2r, pick_butter_drawer, flap_open_oven], levels: [L1], horizon: 8,
-            episodes: {random: 1}}
+            episodes: {random: 1}, workers: 1}
     searches:                 # two points each: the smoke run checks the plumbing
       rt1: {grid: {policy.n_bins: [16, 32]}, trainer: {max_steps: 2}}
       bet: {grid: {policy.n_clusters: [4, 8]}, trainer: {max_steps: 2}}
@@ -376,6 +377,7 @@ profiles:
       tasks: [slide_open_drawer_l2r, pick_butter_drawer, flap_open_oven]
       horizon: 8              # steps per episode: the smoke run checks the plumbing, not success
       videos_per_level: 1
+      workers: 1              # in-process: two spawned workers each import torch (an eval: ~22 s against ~100 s loaded)
   default: {}
   paper:
     report: {time_budget_min: null}   # a GPU's budget is the user's
