@@ -12,8 +12,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from roboagent_study.analysis.dataset_figs import (fig_sample_demonstration, fig_skill_distribution,
-                                                   save_figure, save_table)
+from roboagent_study.analysis.dataset_captions import caption_sample_demonstration, caption_skill_distribution
+from roboagent_study.analysis.dataset_figs import fig_sample_demonstration, fig_skill_distribution
+from roboagent_study.analysis.figures import save_and_show, save_table
 from roboagent_study.data.report import dataset_summary, landscape_rows, skill_distribution
 from roboagent_study.data.roboset import find_files, iter_named_trials, read_file_attrs
 from roboagent_study.params import load_params
@@ -43,9 +44,7 @@ landscape
 # %%
 skills = pd.DataFrame(skill_distribution(summary, SKILLS))
 save_table(skills, out / "skill_distribution")
-save_figure(fig_skill_distribution(skills), out / "skill_distribution")
-pick_place = skills.loc[skills.skill.isin(["Pick", "Place"]), "percent"].sum()
-print(f"Pick + Place: {pick_place:.1f}% of trajectories (paper: about 40%)")
+save_and_show(fig_skill_distribution(skills), out / "skill_distribution", caption_skill_distribution(skills, paper))
 
 # %% [markdown]
 # ## Sample demonstrations (four views across, five time steps down)
@@ -58,7 +57,8 @@ for task in params["dataset_report"]["sample_tasks"]:
         continue
     _, trial = next(iter_named_trials(match[0], load_depth=False))
     frames = {c: trial.rgb(c) for c in ("left", "right", "top", "wrist")}
-    save_figure(fig_sample_demonstration(frames, TASKS[task].instruction), out / f"sample_{task}")
+    save_and_show(fig_sample_demonstration(frames, TASKS[task].instruction), out / f"sample_{task}",
+                  caption_sample_demonstration(task, TASKS[task].instruction, len(frames["left"]), paper))
 
 # %% [markdown]
 # ## Activities and their tasks

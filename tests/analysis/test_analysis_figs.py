@@ -4,12 +4,8 @@ import numpy as np
 import pandas as pd
 from PIL import Image
 
-from roboagent_study.analysis.dataset_figs import (
-    fig_sample_demonstration,
-    fig_skill_distribution,
-    save_figure,
-    save_table,
-)
+from roboagent_study.analysis.dataset_figs import fig_sample_demonstration, fig_skill_distribution
+from roboagent_study.analysis.figures import save_figure, save_table
 from roboagent_study.analysis.training_figs import fig_training_curve
 
 

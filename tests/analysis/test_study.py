@@ -7,7 +7,7 @@ import pytest
 from PIL import Image
 
 from roboagent_study.analysis import report, study, study_figs
-from roboagent_study.analysis.dataset_figs import save_figure
+from roboagent_study.analysis.figures import save_figure
 from roboagent_study.evaluation.metrics import wilson_interval
 from roboagent_study.evaluation.results import write_rows_atomic
 from roboagent_study.reference import paper_numbers

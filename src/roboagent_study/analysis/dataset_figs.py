@@ -3,47 +3,12 @@ sample demonstrations, activity table). Each ``fig_*`` takes saved tables and re
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
-
-
-def save_figure(fig, path_without_suffix: str | Path, formats=("png", "pdf")) -> list[Path]:
-    """Write ``fig`` as PNG and PDF (atomically: temp file then rename)."""
-    import os
-
-    out = []
-    base = Path(path_without_suffix)
-    base.parent.mkdir(parents=True, exist_ok=True)
-    for fmt in formats:
-        final = base.with_suffix(f".{fmt}")
-        tmp = final.with_name(f".{final.name}.tmp")
-        fig.savefig(tmp, format=fmt, dpi=150, bbox_inches="tight")
-        os.replace(tmp, final)
-        out.append(final)
-    plt.close(fig)
-    return out
-
-
-def save_table(df: pd.DataFrame, path_without_suffix: str | Path) -> list[Path]:
-    """Write a table as CSV and Markdown (atomically)."""
-    import os
-
-    base = Path(path_without_suffix)
-    base.parent.mkdir(parents=True, exist_ok=True)
-    out = []
-    for suffix, text in ((".csv", df.to_csv(index=False)), (".md", df.to_markdown(index=False))):
-        final = base.with_suffix(suffix)
-        tmp = final.with_name(f".{final.name}.tmp")
-        tmp.write_text(text)
-        os.replace(tmp, final)
-        out.append(final)
-    return out
 
 
 def fig_skill_distribution(table: pd.DataFrame):

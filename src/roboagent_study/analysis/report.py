@@ -65,6 +65,9 @@ class ReportConfig:
         holds the sum of the measured stages against; None: no budget.
     seeds: eval -> the evals of the same run's other training seeds (``runs.<run>.seeds``), on
         the same episodes: the report shows the spread over seeds beside the eval's intervals.
+    videos_per_level: rollout GIFs kept in git (``<out>/videos``) per level of the universal
+        policy's eval (role ``mt_act``), shown in REPORT.md and the evaluation notebook.
+    videos_max_mb: the kept GIFs' size cap, all together (MB); they are downsized to fit it.
     """
 
     out: str = "results"
@@ -80,8 +83,16 @@ class ReportConfig:
     roles: dict[str, str] = field(default_factory=lambda: dict(DEFAULT_ROLES))
     time_budget_min: float | None = None
     seeds: dict[str, list[str]] = field(default_factory=dict)
+    videos_per_level: int = 2
+    videos_max_mb: float = 5.0
 
     def __post_init__(self) -> None:
+        if isinstance(self.videos_per_level, bool) or not isinstance(self.videos_per_level, int) \
+                or self.videos_per_level < 0:
+            raise ValueError(f"report.videos_per_level must be an integer >= 0, got {self.videos_per_level!r}")
+        if isinstance(self.videos_max_mb, bool) or not isinstance(self.videos_max_mb, (int, float)) \
+                or self.videos_max_mb <= 0:
+            raise ValueError(f"report.videos_max_mb must be a positive number of MB, got {self.videos_max_mb!r}")
         seeds = {}
         for ev, others in dict(self.seeds or {}).items():
             if isinstance(others, str) or not isinstance(others, Sequence) or not others:
@@ -278,11 +289,12 @@ def _budget_section(table: pd.DataFrame | None) -> list[str]:
 
 def render_report(tables: Mapping[str, pd.DataFrame], verdicts: Sequence[Verdict], cfg: ReportConfig, scale: str,
                   figures: Mapping[str, str] | None = None, generated: str | None = None,
-                  package_versions: Mapping[str, str] | None = None, protocol: Sequence[str] = ()) -> str:
+                  package_versions: Mapping[str, str] | None = None, protocol: Sequence[str] = (),
+                  videos: Sequence[str] = ()) -> str:
     """REPORT.md's text. ``tables``: ``study.study_tables`` plus, where available,
     ``hyperparameters`` and ``run_times``; ``figures``: name -> path relative to the report;
     ``protocol``: Markdown sections on what the tasks and levels measure (``analysis.protocol``),
-    placed before the claims."""
+    placed before the claims; ``videos``: rollout GIFs, paths relative to the report."""
     generated = generated or datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     vers = dict(package_versions or versions())
     counts = pd.Series([v.verdict for v in verdicts]).value_counts() if verdicts else pd.Series(dtype=int)
@@ -338,6 +350,10 @@ def render_report(tables: Mapping[str, pd.DataFrame], verdicts: Sequence[Verdict
         L += ["## Figures", ""]
         for name, path in figures.items():
             L += [f"### {name}", "", f"![{name}]({path})", ""]
+    if videos:
+        L += ["## Rollout videos", "", "A few recorded evaluation episodes of the universal policy (the four views "
+              "it received; the outcome on the last frames).", ""]
+        L += [f"![{Path(v).stem}]({v})" for v in videos] + [""]
     L += [*_budget_section(tables.get("budgets")),
           "## Run time per stage", "", _md(_run_times_md(tables.get("run_times"))),
           *_budget_lines(tables.get("run_times"), cfg.time_budget_min),

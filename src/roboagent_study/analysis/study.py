@@ -118,6 +118,13 @@ def training_times(training_dir: str | os.PathLike) -> pd.DataFrame:
     return pd.DataFrame(recs, columns=cols)
 
 
+def training_curves(training_dir: str | os.PathLike) -> dict[str, pd.DataFrame]:
+    """run -> its curve (``<run>_metrics.csv`` of ``training_dir``), runs sorted by name."""
+    root = Path(training_dir)
+    files = sorted(root.glob("*_metrics.csv")) if root.is_dir() else []
+    return {f.name[: -len("_metrics.csv")]: pd.read_csv(f) for f in files}
+
+
 BUDGET_COLUMNS = ["group", "run", "compared_in", "measure", "budget", "samples", "epochs", "steps", "wall_s",
                   "unequal"]
 #: Relative spread of the measure held equal above which a group's budget is flagged unequal.
@@ -418,6 +425,37 @@ def plasticity_new_task(rows: pd.DataFrame, cfg: ReportConfig) -> pd.DataFrame:
     return pd.concat(parts, ignore_index=True)[cols]
 
 
+def plasticity_original(rows: pd.DataFrame, cfg: ReportConfig) -> pd.DataFrame:
+    """The original training tasks before and after fine-tuning (``original_before`` /
+    ``original_after``), per level, on the episodes both evaluated (same task, level, seed)."""
+    cols = ["when", "eval", "level", "tasks", *RATE_COLUMNS]
+    roles = [(w, cfg.plasticity.get(r)) for w, r in (("before", "original_before"), ("after", "original_after"))]
+    roles = [(w, ev) for w, ev in roles if ev]
+    df = select_rows(rows, [ev for _, ev in roles], LEVELS)
+    if len(roles) == 2 and len(df):
+        key = ["task", "level", "seed"]
+        common = df[df["eval"] == roles[0][1]][key].merge(df[df["eval"] == roles[1][1]][key]).drop_duplicates()
+        df = df.merge(common, on=key)
+    parts = [level_rates(df, [ev], LEVELS).assign(when=w) for w, ev in roles]
+    parts = [p for p in parts if len(p)]
+    if not parts:
+        return _empty(cols)
+    return pd.concat(parts, ignore_index=True)[cols]
+
+
+def skill_by_level(rows: pd.DataFrame, cfg: ReportConfig) -> pd.DataFrame:
+    """Each main method's success per skill (its tasks' episodes pooled) at every level."""
+    cols = ["eval", "label", "level", "skill", "tasks", *RATE_COLUMNS]
+    df = select_rows(rows, list(cfg.main), LEVELS)
+    if df.empty:
+        return _empty(cols)
+    by = ("eval", "level", "skill")
+    t = metrics.level_table(df, by=by).merge(_task_counts(df, by), on=list(by))
+    t["label"] = [cfg.label(e) for e in t["eval"]]
+    skills = list(dict.fromkeys(TASKS[n].skill for n in TASKS))
+    return _order(t[cols], {"eval": list(cfg.main), "level": LEVELS, "skill": skills})
+
+
 def _activity_rates(rows: pd.DataFrame, evals: Sequence[str]) -> pd.DataFrame:
     cols = ["eval", "level", "condition", "activity", "title", *RATE_COLUMNS, "mean_tasks_completed", "n_tasks",
             "progress"]
@@ -615,6 +653,8 @@ def study_tables(rows: pd.DataFrame, cfg: ReportConfig, paper: Mapping[str, Any]
         "robustness": robustness_table(rows, cfg),
         "plasticity_new_task": plasticity_new_task(rows, cfg),
         "plasticity_activities": plasticity_activities(rows, cfg),
+        "plasticity_original": plasticity_original(rows, cfg),
+        "skill_by_level": skill_by_level(rows, cfg),
         "heat_soup": heat_soup_table(rows, cfg),
         "universal_per_task": universal_per_task(rows, cfg, paper.get("universal_per_task") or {}),
         "training_time": sweep_table(rows, cfg, "training_time", training=training),

@@ -342,6 +342,54 @@ def fig_sweep(table: pd.DataFrame) -> Figure:
     return fig
 
 
+def fig_skills(table: pd.DataFrame, level: str = "L1") -> Figure:
+    """Each main method's success per skill at ``level`` (its tasks pooled; beyond the paper)."""
+    t = table[table["level"] == level] if len(table) else table
+    if t.empty:
+        return _note_figure(f"Per skill ({level})")
+    skills = list(pd.unique(t["skill"]))
+    evals = list(pd.unique(t["eval"]))
+    fig = _figure(max(6.0, 0.7 * len(skills) + 2), 3.2)
+    ax = fig.add_subplot()
+    _bars(ax, t, "skill", skills, "eval", evals, _labels(t))
+    ax.tick_params(axis="x", labelsize=8, rotation=30)
+    ax.set_ylabel(YLABEL)
+    ax.set_title(f"Success per skill ({level})")
+    _legend(fig, ax)
+    return fig
+
+
+def fig_plasticity_original(table: pd.DataFrame) -> Figure:
+    """The original training tasks before and after fine-tuning, per level, same episodes."""
+    if table.empty:
+        return _note_figure("Plasticity: the original tasks before and after fine-tuning")
+    fig = _figure(5, 3.2)
+    ax = fig.add_subplot()
+    whens = list(pd.unique(table["when"]))
+    _bars(ax, table, "level", [lv for lv in ("L1", "L2", "L3", "L4") if lv in set(table["level"])], "when", whens)
+    ax.set_ylabel(YLABEL)
+    ax.set_title("The original tasks before and after fine-tuning")
+    _legend(fig, ax)
+    return fig
+
+
+def fig_rollout_strip(frames: Sequence[np.ndarray], title: str = "", n: int = 5) -> Figure:
+    """``n`` frames of one rollout (each the four views side by side) stacked top to bottom."""
+    if not len(frames):
+        return _note_figure("A rollout", "no video recorded")
+    idx = np.linspace(0, len(frames) - 1, min(n, len(frames))).round().astype(int)
+    h, w = frames[0].shape[:2]
+    fig = _figure(8, 8 * h / w * len(idx) + 0.4)
+    axes = fig.subplots(len(idx), 1, squeeze=False)[:, 0]
+    for ax, i in zip(axes, idx):
+        ax.imshow(frames[i])
+        ax.set_axis_off()
+        ax.set_title(f"frame {i}", fontsize=8, loc="left")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return fig
+
+
 def fig_run_times(table: pd.DataFrame) -> Figure:
     """Wall time per stage (hours), the total excluded."""
     t = table[table["stage"] != "total"]
@@ -374,7 +422,17 @@ FIGURES = {
     "heat_soup_single_vs_multi": (fig_heat_soup, "heat_soup"),
     "universal_per_task": (fig_universal_per_task, "universal_per_task"),
     "whole_activities": (fig_whole_activities, "whole_activities"),
+    "skills": (fig_skills, "skill_by_level"),
+    "plasticity_original": (fig_plasticity_original, "plasticity_original"),
     "training_time": (fig_sweep, "training_time"),
     "data_size": (fig_sweep, "data_size"),
     "run_times": (fig_run_times, "run_times"),
 }
+
+
+def draw(name: str, tables: Mapping[str, pd.DataFrame]) -> Figure:
+    """The figure ``name`` of ``FIGURES`` drawn from its table in ``tables``."""
+    if name not in FIGURES:
+        raise KeyError(f"no figure {name!r}; have {sorted(FIGURES)}")
+    fig_fn, table = FIGURES[name]
+    return fig_fn(tables[table])

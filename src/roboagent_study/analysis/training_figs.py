@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402  (no pyplot: no global figure state)
 
 
 def fig_training_curve(metrics: pd.DataFrame, title: str = "MT-ACT training"):
@@ -23,4 +26,32 @@ def fig_training_curve(metrics: pd.DataFrame, title: str = "MT-ACT training"):
     ax.legend(frameon=False)
     ax.spines[["top", "right"]].set_visible(False)
     fig.tight_layout()
+    return fig
+
+
+def fig_training_curves(curves: Mapping[str, pd.DataFrame]) -> Figure:
+    """Every run's training loss (lines) and validation loss (points) against training samples
+    seen (``step`` where a curve predates the samples column). ``curves``: run -> metrics.csv."""
+    fig = Figure(figsize=(11, 3.8), layout="constrained")
+    if not curves:
+        ax = fig.add_subplot()
+        ax.text(0.5, 0.5, "no training curves", ha="center", va="center", transform=ax.transAxes)
+        ax.set_axis_off()
+        return fig
+    train_ax, val_ax = fig.subplots(1, 2)
+    for i, (run, m) in enumerate(curves.items()):
+        x = "samples" if "samples" in m and m["samples"].notna().any() else "step"
+        color = f"C{i % 10}"
+        train = m.dropna(subset=["train_loss"]) if "train_loss" in m else m.iloc[:0]
+        train_ax.plot(train[x], train["train_loss"], lw=1, color=color, label=run)
+        val = m.dropna(subset=["val_loss"]) if "val_loss" in m else m.iloc[:0]
+        val_ax.plot(val[x], val["val_loss"], "o-", ms=3, lw=0.8, color=color)
+    for ax, what in ((train_ax, "training loss"), (val_ax, "validation loss")):
+        ax.set_yscale("log")
+        ax.set_xlabel("training samples seen")
+        ax.set_ylabel(what)
+        ax.spines[["top", "right"]].set_visible(False)
+    train_ax.set_title("Training loss, every run")
+    val_ax.set_title("Validation loss (once an epoch)")
+    fig.legend(*train_ax.get_legend_handles_labels(), loc="outside right upper", frameon=False, fontsize=7)
     return fig

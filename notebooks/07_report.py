@@ -1,10 +1,9 @@
 # %% [markdown]
-# # 05 · The study report
-# Reads every evaluation under `<report.out>/evaluation` (one `episodes.csv` per eval), the
-# training metrics and the stage timings, and writes the paper's figures (`figures/`, PNG +
-# PDF), the tables behind them (`tables/`) and `REPORT.md`: a verdict for every claim of the
-# paper, every paper number beside ours, and the run time per stage. An evaluation that is
-# missing shows as "not evaluated". Which evals play which part: `params.yaml`'s `report`.
+# # 07 · The study report: every claim's verdict, its power, the paper's numbers beside ours
+# Judges each claim of the paper (`reference/paper_numbers.yaml`) from the episode rows and
+# writes `results/REPORT.md` (linking the figures of notebooks 03-06 and the rollout GIFs) and
+# `results/SUMMARY.md` (the measured figures). An evaluation that is missing shows as "not
+# evaluated".
 
 # %% tags=["parameters"]
 scale = None          # smoke | default | paper (None: params.yaml's `scale`)
@@ -15,10 +14,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from roboagent_study.analysis import claims, protocol, report, study, study_figs, summary
+from roboagent_study.analysis import captions, claims, outputs, protocol, report, study, study_figs, summary
+from roboagent_study.analysis.figures import save_and_show, save_table, show_markdown
 from roboagent_study.augment.commands import PIPELINE_KEYS
 from roboagent_study.augment.config import AugmentConfig
-from roboagent_study.analysis.dataset_figs import save_figure, save_table
 from roboagent_study.params import load_params
 from roboagent_study.reference import paper_numbers
 
@@ -28,13 +27,17 @@ out = Path(config.out)
 paper = paper_numbers()
 
 # %% [markdown]
-# ## Episode rows, and the tables computed from them
+# ## The study's tables, recomputed from the episode rows (as notebooks 03-06 wrote them)
 
 # %%
 rows = study.load_rows(out / "evaluation")
 training = study.training_times(out / "training")
 tables = study.study_tables(rows, config, paper, training)
 tables["search"] = study.search_table(out / "search")
+tables["training_times"] = training
+tables["hyperparameters"] = study.hyperparameter_table(params, config.hyperparameter_runs, paper["hyperparameters"],
+                                                       training)
+tables["budgets"] = study.budget_table(params, training)
 plasticity = params.get("plasticity") or {}
 tables["run_times"] = study.stage_times(
     training, study.load_eval_timings(out / "evaluation"),
@@ -43,11 +46,6 @@ tables["run_times"] = study.stage_times(
     extra=[*study.plasticity_times(study.read_json(Path(plasticity["collect"]["out"]) / "collect_summary.json"),
                                    study.read_json(Path(plasticity["augment"]["out"]) / "augment_log.json")),
            *study.search_times(tables["search"])])
-tables["training_times"] = training
-tables["hyperparameters"] = study.hyperparameter_table(params, config.hyperparameter_runs, paper["hyperparameters"],
-                                                       training)
-tables["budgets"] = study.budget_table(params, training)
-tables["evaluations"]
 
 # %% [markdown]
 # ## Claims and their verdicts
@@ -57,22 +55,29 @@ verdicts = claims.judge_claims(tables, config, paper, rows)
 tables["claims"] = claims.claims_table(verdicts)
 tables["paper_vs_ours"] = claims.paper_vs_ours(verdicts)
 tables["power"] = claims.power_table(verdicts)
+for name in ("claims", "paper_vs_ours", "power", "run_times"):
+    save_table(tables[name], out / "tables" / name)
+show_markdown(captions.caption_claims(tables["claims"]))
 tables["claims"][["claim", "verdict", "parts"]]
 
 # %% [markdown]
-# ## Figures and tables
+# ## The paper's numbers beside ours, and the power of each comparison
 
 # %%
-figures = {}
-for name, (fig_fn, table_name) in study_figs.FIGURES.items():
-    png = save_figure(fig_fn(tables[table_name]), out / "figures" / name)[0]
-    figures[name] = png.relative_to(out).as_posix()
-for name, table in tables.items():
-    save_table(table, out / "tables" / name)
-sorted(figures)
+tables["paper_vs_ours"]
+
+# %%
+tables["power"]
 
 # %% [markdown]
-# ## What the tasks and levels measure: held-out looks and the task audit
+# ## Run time per stage
+
+# %%
+save_and_show(study_figs.draw("run_times", tables), out / "figures" / "run_times",
+              captions.caption_run_times(tables["run_times"], config.time_budget_min, paper))
+
+# %% [markdown]
+# ## What the tasks and levels measure: held-out looks and the task audit (REPORT.md's protocol)
 
 # %%
 augment_config = AugmentConfig.from_dict({k: v for k, v in params["augment"].items()
@@ -81,17 +86,15 @@ sections = [protocol.held_out_markdown(augment_config.prompts, augment_config.ob
 audit_csv = Path(params["audit"]["out"]) / "audit.csv"
 if audit_csv.is_file():
     sections.append(protocol.audit_markdown(pd.read_csv(audit_csv)))
-print("\n".join(sections))
+show_markdown(sections[0])
 
 # %% [markdown]
-# ## REPORT.md
+# ## REPORT.md and SUMMARY.md
 
 # %%
-text = report.render_report(tables, verdicts, config, params["scale"], figures, protocol=sections)
+gifs = sorted((out / outputs.VIDEOS).glob("*.gif"))
+text = report.render_report(tables, verdicts, config, params["scale"], outputs.report_figures(out), protocol=sections,
+                            videos=[g.relative_to(out).as_posix() for g in gifs])
 print(report.write_report(out / "REPORT.md", text))
-
-# %% [markdown]
-# ## SUMMARY.md: the measured figures (success, run times, speeds) the README links to
-
-# %%
 print(summary.write_summary(out, params))
+outputs.check_written("07_report", out);

@@ -1,0 +1,85 @@
+"""The few rollout GIFs kept in git (``results/videos``): chosen from an evaluation's recorded
+episodes (``results/evaluation/<eval>/videos/<level>/*.gif``), a few per level, and written
+under a total size cap, downsized (narrower, fewer frames) until they fit.
+
+The cap is checked on the files as written: if even the smallest version does not fit, nothing
+is left behind and the error says by how much.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from ..constants import CONTROL_HZ
+from ..evaluation.video import write_gif
+
+MB = 1_000_000
+#: Widths tried, widest first, and every k-th frame kept; the first (width, k) that fits is kept.
+WIDTHS = (640, 480, 360, 256, 192)
+STRIDES = (1, 2, 3)
+
+
+def read_gif(path: str | os.PathLike) -> list[np.ndarray]:
+    """The frames of a GIF as (H, W, 3) uint8 arrays."""
+    import imageio.v2 as imageio
+
+    return [np.asarray(f)[..., :3] for f in imageio.mimread(str(path), memtest=False)]
+
+
+def choose_videos(video_dir: str | os.PathLike, per_level: int) -> list[Path]:
+    """Up to ``per_level`` GIFs of each level folder of ``video_dir`` (sorted names), levels in order."""
+    if per_level < 0:
+        raise ValueError(f"per_level must be >= 0, got {per_level!r}")
+    root = Path(video_dir)
+    levels = sorted(p for p in root.iterdir() if p.is_dir()) if root.is_dir() else []
+    return [g for lv in levels for g in sorted(lv.glob("*.gif"))[:per_level]]
+
+
+def keep_videos(sources: Sequence[str | os.PathLike], out_dir: str | os.PathLike, max_bytes: int,
+                names: Sequence[str] | None = None) -> list[Path]:
+    """Write each GIF of ``sources`` into ``out_dir`` (as ``names``, default the sources' level and
+    name) so that all of them together take at most ``max_bytes``: every GIF gets an equal share
+    and is written at the widest ``WIDTHS`` and smallest ``STRIDES`` that fit it. GIFs already in
+    ``out_dir`` that are not written now are removed. ValueError if one cannot fit its share."""
+    if max_bytes <= 0:
+        raise ValueError(f"max_bytes must be positive, got {max_bytes!r}")
+    sources = [Path(s) for s in sources]
+    names = list(names) if names is not None else [f"{s.parent.name}_{s.name}" for s in sources]
+    if len(names) != len(sources) or len(set(names)) != len(names):
+        raise ValueError(f"need one distinct name per source: {len(sources)} sources, names {names}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    share = max_bytes // max(1, len(sources))
+    written: list[Path] = []
+    try:
+        for src, name in zip(sources, names):
+            written.append(_fit(read_gif(src), out / name, share, src))
+    except ValueError:
+        for p in written:
+            p.unlink(missing_ok=True)
+        raise
+    for stale in set(out.glob("*.gif")) - set(written):
+        stale.unlink()
+    return written  # each fits its share of max_bytes, so together they fit it
+
+
+def _fit(frames: list[np.ndarray], path: Path, budget: int, src: Path) -> Path:
+    tmp = path.with_name(f".{path.stem}.fit.gif")
+    smallest = None
+    try:
+        for stride in STRIDES:
+            for width in WIDTHS:
+                write_gif(tmp, frames[::stride], fps=max(1, CONTROL_HZ // stride), max_width=width)
+                size = tmp.stat().st_size
+                smallest = size if smallest is None else min(smallest, size)
+                if size <= budget:
+                    os.replace(tmp, path)
+                    return path
+    finally:
+        tmp.unlink(missing_ok=True)
+    raise ValueError(f"{src}: even at width {WIDTHS[-1]} and every {STRIDES[-1]}th frame the GIF takes "
+                     f"{smallest} bytes, over its share {budget} of the size cap")
