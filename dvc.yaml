@@ -102,7 +102,9 @@ stages:
       - src/roboagent_study/sim
       - src/roboagent_study/data
       - src/roboagent_study/analysis/__init__.py
+      - src/roboagent_study/analysis/dataset_captions.py
       - src/roboagent_study/analysis/dataset_figs.py
+      - src/roboagent_study/analysis/figures.py
     params:
       - scale
       - dataset_report
@@ -414,20 +416,84 @@ stages:
       - results/audit:
           cache: false
 
-  report:
-    cmd: roboagent-study notebook 05_report
+  training_report:                 # notebooks/03_training.py
+    cmd: roboagent-study notebook 03_training
     deps:
-      - results/evaluation
       - results/training
       - results/search
+      - results/evaluation
+      - notebooks/03_training.py
+      - reference
+      - src/roboagent_study/__init__.py
+      - src/roboagent_study/constants.py
+      - src/roboagent_study/params.py
+      - src/roboagent_study/notebooks.py
+      - src/roboagent_study/reference.py
+      - src/roboagent_study/sim
+      - src/roboagent_study/data
+      - src/roboagent_study/policies
+      - src/roboagent_study/training
+      - src/roboagent_study/evaluation
+      - src/roboagent_study/analysis/__init__.py
+      - src/roboagent_study/analysis/captions.py
+      - src/roboagent_study/analysis/claims.py
+      - src/roboagent_study/analysis/figures.py
+      - src/roboagent_study/analysis/outputs.py
+      - src/roboagent_study/analysis/report.py
+      - src/roboagent_study/analysis/stats.py
+      - src/roboagent_study/analysis/study.py
+      - src/roboagent_study/analysis/study_figs.py
+      - src/roboagent_study/analysis/training_figs.py
+    params:
+      - scale
+      - report
+      - policies
+      - trainer
+      - runs
+      - training_data
+      - task_sets
+      - budgets
+      - plasticity_runs
+      - finetune_runs
+      - evals
+      - profiles.smoke.report
+      - profiles.smoke.policies
+      - profiles.smoke.trainer
+      - profiles.smoke.runs
+      - profiles.smoke.training_data
+      - profiles.smoke.task_sets
+      - profiles.smoke.budgets
+      - profiles.smoke.evals
+      - profiles.paper.report
+      - profiles.paper.policies
+      - profiles.paper.trainer
+      - profiles.paper.budgets
+      - profiles.paper.runs
+      - profiles.paper.plasticity_runs
+      - profiles.paper.finetune_runs
+    outs:
+      - build/notebooks/03_training.ipynb
+      - results/figures/training_curves.png: {cache: false}
+      - results/figures/training_curves.pdf: {cache: false}
+      - results/figures/training_time.png: {cache: false}
+      - results/figures/training_time.pdf: {cache: false}
+      - results/tables/training_times.csv: {cache: false}
+      - results/tables/training_times.md: {cache: false}
+      - results/tables/budgets.csv: {cache: false}
+      - results/tables/budgets.md: {cache: false}
+      - results/tables/hyperparameters.csv: {cache: false}
+      - results/tables/hyperparameters.md: {cache: false}
+      - results/tables/search.csv: {cache: false}
+      - results/tables/search.md: {cache: false}
+      - results/tables/training_time.csv: {cache: false}
+      - results/tables/training_time.md: {cache: false}
+
+  evaluation_report:                 # notebooks/04_evaluation.py
+    cmd: roboagent-study notebook 04_evaluation
+    deps:
+      - results/evaluation
       - results/audit
-      - results/augmentation/metrics.json
-      - results/augmentation/details.json
-      - results/dataset
-      - data/roboset_sim/collect_summary.json       # the stage-time table reads the collections' logs
-      - data/plasticity/collect_summary.json
-      - data/plasticity_aug/augment_log.json
-      - notebooks/05_report.py
+      - notebooks/04_evaluation.py
       - reference
       - src/roboagent_study/__init__.py
       - src/roboagent_study/constants.py
@@ -437,11 +503,220 @@ stages:
       - src/roboagent_study/sim
       - src/roboagent_study/experts
       - src/roboagent_study/data
-      - src/roboagent_study/policies
       - src/roboagent_study/augment
+      - src/roboagent_study/policies
       - src/roboagent_study/training
       - src/roboagent_study/evaluation
-      - src/roboagent_study/analysis
+      - src/roboagent_study/analysis/__init__.py
+      - src/roboagent_study/analysis/captions.py
+      - src/roboagent_study/analysis/claims.py
+      - src/roboagent_study/analysis/figures.py
+      - src/roboagent_study/analysis/outputs.py
+      - src/roboagent_study/analysis/protocol.py
+      - src/roboagent_study/analysis/report.py
+      - src/roboagent_study/analysis/stats.py
+      - src/roboagent_study/analysis/study.py
+      - src/roboagent_study/analysis/study_figs.py
+      - src/roboagent_study/analysis/videos.py
+    params:
+      - scale
+      - report
+      - profiles.smoke.report
+      - profiles.paper.report
+      - audit.out
+      - profiles.smoke.audit
+    outs:
+      - build/notebooks/04_evaluation.ipynb
+      - results/videos:         # a few rollout GIFs, kept in git (report.videos_max_mb)
+          cache: false
+      - results/figures/l1_comparison.png: {cache: false}
+      - results/figures/l1_comparison.pdf: {cache: false}
+      - results/figures/levels_l1_l3.png: {cache: false}
+      - results/figures/levels_l1_l3.pdf: {cache: false}
+      - results/figures/l4.png: {cache: false}
+      - results/figures/l4.pdf: {cache: false}
+      - results/figures/activities_by_level.png: {cache: false}
+      - results/figures/activities_by_level.pdf: {cache: false}
+      - results/figures/skills.png: {cache: false}
+      - results/figures/skills.pdf: {cache: false}
+      - results/figures/universal_per_task.png: {cache: false}
+      - results/figures/universal_per_task.pdf: {cache: false}
+      - results/figures/robustness.png: {cache: false}
+      - results/figures/robustness.pdf: {cache: false}
+      - results/figures/whole_activities.png: {cache: false}
+      - results/figures/whole_activities.pdf: {cache: false}
+      - results/figures/rollout_strip.png: {cache: false}
+      - results/figures/rollout_strip.pdf: {cache: false}
+      - results/tables/evaluations.csv: {cache: false}
+      - results/tables/evaluations.md: {cache: false}
+      - results/tables/main_by_level.csv: {cache: false}
+      - results/tables/main_by_level.md: {cache: false}
+      - results/tables/l1_comparison.csv: {cache: false}
+      - results/tables/l1_comparison.md: {cache: false}
+      - results/tables/l4_by_task.csv: {cache: false}
+      - results/tables/l4_by_task.md: {cache: false}
+      - results/tables/activity_by_level.csv: {cache: false}
+      - results/tables/activity_by_level.md: {cache: false}
+      - results/tables/skill_by_level.csv: {cache: false}
+      - results/tables/skill_by_level.md: {cache: false}
+      - results/tables/universal_per_task.csv: {cache: false}
+      - results/tables/universal_per_task.md: {cache: false}
+      - results/tables/robustness.csv: {cache: false}
+      - results/tables/robustness.md: {cache: false}
+      - results/tables/whole_activities.csv: {cache: false}
+      - results/tables/whole_activities.md: {cache: false}
+      - results/tables/activity_progress.csv: {cache: false}
+      - results/tables/activity_progress.md: {cache: false}
+      - results/tables/seeds.csv: {cache: false}
+      - results/tables/seeds.md: {cache: false}
+
+  ablations_report:                 # notebooks/05_ablations.py
+    cmd: roboagent-study notebook 05_ablations
+    deps:
+      - results/evaluation
+      - notebooks/05_ablations.py
+      - reference
+      - src/roboagent_study/__init__.py
+      - src/roboagent_study/constants.py
+      - src/roboagent_study/params.py
+      - src/roboagent_study/notebooks.py
+      - src/roboagent_study/reference.py
+      - src/roboagent_study/sim
+      - src/roboagent_study/data
+      - src/roboagent_study/policies
+      - src/roboagent_study/training
+      - src/roboagent_study/evaluation
+      - src/roboagent_study/analysis/__init__.py
+      - src/roboagent_study/analysis/captions.py
+      - src/roboagent_study/analysis/claims.py
+      - src/roboagent_study/analysis/figures.py
+      - src/roboagent_study/analysis/outputs.py
+      - src/roboagent_study/analysis/report.py
+      - src/roboagent_study/analysis/stats.py
+      - src/roboagent_study/analysis/study.py
+      - src/roboagent_study/analysis/study_figs.py
+    params:
+      - scale
+      - report
+      - profiles.smoke.report
+      - profiles.paper.report
+    outs:
+      - build/notebooks/05_ablations.ipynb
+      - results/figures/ablations.png: {cache: false}
+      - results/figures/ablations.pdf: {cache: false}
+      - results/figures/data_size.png: {cache: false}
+      - results/figures/data_size.pdf: {cache: false}
+      - results/tables/ablations.csv: {cache: false}
+      - results/tables/ablations.md: {cache: false}
+      - results/tables/data_size.csv: {cache: false}
+      - results/tables/data_size.md: {cache: false}
+
+  plasticity_report:                 # notebooks/06_plasticity.py
+    cmd: roboagent-study notebook 06_plasticity
+    deps:
+      - results/evaluation
+      - notebooks/06_plasticity.py
+      - reference
+      - src/roboagent_study/__init__.py
+      - src/roboagent_study/constants.py
+      - src/roboagent_study/params.py
+      - src/roboagent_study/notebooks.py
+      - src/roboagent_study/reference.py
+      - src/roboagent_study/sim
+      - src/roboagent_study/data
+      - src/roboagent_study/policies
+      - src/roboagent_study/training
+      - src/roboagent_study/evaluation
+      - src/roboagent_study/analysis/__init__.py
+      - src/roboagent_study/analysis/captions.py
+      - src/roboagent_study/analysis/claims.py
+      - src/roboagent_study/analysis/figures.py
+      - src/roboagent_study/analysis/outputs.py
+      - src/roboagent_study/analysis/report.py
+      - src/roboagent_study/analysis/stats.py
+      - src/roboagent_study/analysis/study.py
+      - src/roboagent_study/analysis/study_figs.py
+    params:
+      - scale
+      - report
+      - profiles.smoke.report
+      - profiles.paper.report
+    outs:
+      - build/notebooks/06_plasticity.ipynb
+      - results/figures/plasticity_new_task.png: {cache: false}
+      - results/figures/plasticity_new_task.pdf: {cache: false}
+      - results/figures/plasticity_original.png: {cache: false}
+      - results/figures/plasticity_original.pdf: {cache: false}
+      - results/figures/plasticity_activities.png: {cache: false}
+      - results/figures/plasticity_activities.pdf: {cache: false}
+      - results/figures/heat_soup_single_vs_multi.png: {cache: false}
+      - results/figures/heat_soup_single_vs_multi.pdf: {cache: false}
+      - results/tables/plasticity_new_task.csv: {cache: false}
+      - results/tables/plasticity_new_task.md: {cache: false}
+      - results/tables/plasticity_original.csv: {cache: false}
+      - results/tables/plasticity_original.md: {cache: false}
+      - results/tables/plasticity_activities.csv: {cache: false}
+      - results/tables/plasticity_activities.md: {cache: false}
+      - results/tables/heat_soup.csv: {cache: false}
+      - results/tables/heat_soup.md: {cache: false}
+
+  report:                       # notebooks/07_report.py: the claims' verdicts, REPORT.md and SUMMARY.md
+    cmd: roboagent-study notebook 07_report
+    deps:
+      - results/evaluation
+      - results/training
+      - results/search
+      - results/audit
+      - results/augmentation/metrics.json
+      - results/augmentation/details.json
+      - results/dataset
+      - results/videos                              # the GIFs REPORT.md shows
+      - data/roboset_sim/collect_summary.json       # the stage-time table reads the collections' logs
+      - data/plasticity/collect_summary.json
+      - data/plasticity_aug/augment_log.json
+      # the figures REPORT.md links (the notebooks 03-06 write them)
+      - results/figures/training_curves.png
+      - results/figures/training_time.png
+      - results/figures/l1_comparison.png
+      - results/figures/levels_l1_l3.png
+      - results/figures/l4.png
+      - results/figures/activities_by_level.png
+      - results/figures/skills.png
+      - results/figures/universal_per_task.png
+      - results/figures/robustness.png
+      - results/figures/whole_activities.png
+      - results/figures/rollout_strip.png
+      - results/figures/ablations.png
+      - results/figures/data_size.png
+      - results/figures/plasticity_new_task.png
+      - results/figures/plasticity_original.png
+      - results/figures/plasticity_activities.png
+      - results/figures/heat_soup_single_vs_multi.png
+      - notebooks/07_report.py
+      - reference
+      - src/roboagent_study/__init__.py
+      - src/roboagent_study/constants.py
+      - src/roboagent_study/params.py
+      - src/roboagent_study/notebooks.py
+      - src/roboagent_study/reference.py
+      - src/roboagent_study/sim
+      - src/roboagent_study/experts
+      - src/roboagent_study/data
+      - src/roboagent_study/augment
+      - src/roboagent_study/policies
+      - src/roboagent_study/training
+      - src/roboagent_study/evaluation
+      - src/roboagent_study/analysis/__init__.py
+      - src/roboagent_study/analysis/captions.py
+      - src/roboagent_study/analysis/claims.py
+      - src/roboagent_study/analysis/figures.py
+      - src/roboagent_study/analysis/outputs.py
+      - src/roboagent_study/analysis/protocol.py
+      - src/roboagent_study/analysis/report.py
+      - src/roboagent_study/analysis/stats.py
+      - src/roboagent_study/analysis/study.py
+      - src/roboagent_study/analysis/study_figs.py
+      - src/roboagent_study/analysis/summary.py
     params:
       - scale
       - report
@@ -480,11 +755,17 @@ stages:
       - profiles.paper.augment
       - profiles.paper.collect
     outs:
-      - build/notebooks/05_report.ipynb
-      - results/figures:
-          cache: false
-      - results/tables:
-          cache: false
+      - build/notebooks/07_report.ipynb
+      - results/figures/run_times.png: {cache: false}
+      - results/figures/run_times.pdf: {cache: false}
+      - results/tables/claims.csv: {cache: false}
+      - results/tables/claims.md: {cache: false}
+      - results/tables/paper_vs_ours.csv: {cache: false}
+      - results/tables/paper_vs_ours.md: {cache: false}
+      - results/tables/power.csv: {cache: false}
+      - results/tables/power.md: {cache: false}
+      - results/tables/run_times.csv: {cache: false}
+      - results/tables/run_times.md: {cache: false}
       - results/REPORT.md:
           cache: false
       - results/SUMMARY.md:       # the measured figures the README links to (analysis/summary.py)

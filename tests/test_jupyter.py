@@ -75,7 +75,7 @@ def lab(tmp_path_factory):
 
 def test_jupytext_scripts_open_as_notebooks(lab):
     url, _ = lab
-    model = _get(f"{url}/api/contents/notebooks/05_report.py?type=notebook&content=1")
+    model = _get(f"{url}/api/contents/notebooks/07_report.py?type=notebook&content=1")
     assert model["type"] == "notebook"
     cells = model["content"]["cells"]
     assert any("parameters" in c["metadata"].get("tags", []) for c in cells)
@@ -110,8 +110,8 @@ def test_report_notebook_runs_through_the_kernel_api_at_smoke_scale(lab):
     import websocket
 
     url, root = lab
-    model = _get(f"{url}/api/contents/notebooks/05_report.py?type=notebook&content=1")
-    session = _get(f"{url}/api/sessions", {"path": "notebooks/05_report.py", "type": "notebook", "name": "",
+    model = _get(f"{url}/api/contents/notebooks/07_report.py?type=notebook&content=1")
+    session = _get(f"{url}/api/sessions", {"path": "notebooks/07_report.py", "type": "notebook", "name": "",
                                             "kernel": {"name": "python3"}})
     ws = websocket.create_connection(f"{url.replace('http', 'ws')}/api/kernels/{session['kernel']['id']}/channels"
                                      f"?token={TOKEN}", timeout=300)

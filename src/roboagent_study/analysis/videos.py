@@ -67,19 +67,39 @@ def keep_videos(sources: Sequence[str | os.PathLike], out_dir: str | os.PathLike
     return written  # each fits its share of max_bytes, so together they fit it
 
 
+def _candidates(width: int) -> list[tuple[int, int]]:
+    """(width, stride) pairs, largest first: the source's width (at most ``WIDTHS[0]``), then each
+    narrower width of ``WIDTHS``, at every stride."""
+    first = min(width, WIDTHS[0])
+    widths = [first, *(w for w in WIDTHS if w < first)]
+    return sorted(((w, k) for k in STRIDES for w in widths), key=lambda c: c[0] ** 2 / c[1], reverse=True)
+
+
 def _fit(frames: list[np.ndarray], path: Path, budget: int, src: Path) -> Path:
+    """Write ``frames`` at the largest candidate that fits ``budget`` bytes. After the first try,
+    sizes are estimated (pixels x frames) to skip candidates that cannot fit; each is still
+    checked on the file written."""
     tmp = path.with_name(f".{path.stem}.fit.gif")
-    smallest = None
+    cands = _candidates(frames[0].shape[1])
+    first_size, smallest, i = None, None, 0
     try:
-        for stride in STRIDES:
-            for width in WIDTHS:
-                write_gif(tmp, frames[::stride], fps=max(1, CONTROL_HZ // stride), max_width=width)
-                size = tmp.stat().st_size
-                smallest = size if smallest is None else min(smallest, size)
-                if size <= budget:
-                    os.replace(tmp, path)
-                    return path
+        while i < len(cands):
+            width, stride = cands[i]
+            write_gif(tmp, frames[::stride], fps=max(1, CONTROL_HZ // stride), max_width=width)
+            size = tmp.stat().st_size
+            smallest = size if smallest is None else min(smallest, size)
+            if size <= budget:
+                os.replace(tmp, path)
+                return path
+            if first_size is None:   # jump to the first candidate estimated to fit
+                first_size = size
+                w0, k0 = cands[0]
+                est = [first_size * (w / w0) ** 2 * k0 / k for w, k in cands]
+                i = next((j for j, e in enumerate(est) if j > 0 and e <= budget), i + 1)
+            else:
+                i += 1
     finally:
         tmp.unlink(missing_ok=True)
-    raise ValueError(f"{src}: even at width {WIDTHS[-1]} and every {STRIDES[-1]}th frame the GIF takes "
+    w_min, k_max = cands[-1]
+    raise ValueError(f"{src}: even at width {w_min} and every {k_max}th frame the GIF takes "
                      f"{smallest} bytes, over its share {budget} of the size cap")
