@@ -295,7 +295,7 @@ audit:
   image_size: [24, 32]
   workers: 0                # 0 = all cores
 
-# The figures, tables and REPORT.md (notebooks/05_report.py): which evaluation plays which role.
+# The figures, tables and REPORT.md (notebooks/03_training.py to 07_report.py): which evaluation plays which role.
 report:
   out: results
   main: {mt_act: MT-ACT, mt_act_noaug: MT-ACT (no aug), vil: VIL, cacti: CACTI-like, rt1: RT-1-like, bet: BeT-like}
@@ -316,6 +316,8 @@ report:
   training_time: {"4": mt_act_4min, "10": mt_act_10min, final: mt_act}
   data_size: {}               # trajectory fraction -> eval (L1); the data-size runs are off by default (runs)
   time_budget_min: 180        # the issue's budget for the whole default study on 2 cores
+  videos_per_level: 2         # rollout GIFs of the universal policy kept in git (results/videos), per level
+  videos_max_mb: 5            # ... all together at most this size (downsized to fit)
 
 profiles:
   smoke:

@@ -158,14 +158,74 @@ def _task_episodes(params, name) -> int:
     return len(tasks) * spec.get("episodes", params["evaluation"]["episodes"])
 
 
+def _notebooks(root) -> list[str]:
+    return sorted(p.stem for p in (root / "notebooks").glob("*.py"))
+
+
 def test_executed_notebooks_ran_every_cell(smoke_run):
-    for name in ("01_dataset", "02_augmentation", "05_report"):
+    for name in _notebooks(smoke_run):
         nb = json.loads((smoke_run / "build" / "notebooks" / f"{name}.ipynb").read_text())
         code = [c for c in nb["cells"] if c["cell_type"] == "code"]
         assert code and all(c.get("execution_count") for c in code), f"{name}: a cell did not run"
         errors = [o for c in code for o in c.get("outputs", []) if o.get("output_type") == "error"]
         assert not errors, f"{name}: {errors}"
     assert not list((smoke_run / "notebooks").glob("*.ipynb")), "notebook sources stay jupytext scripts"
+
+
+#: notebooks whose figures and paragraphs come from elsewhere (02: the augmentation stage's own)
+WITHOUT_PARAGRAPHS = {"02_augmentation"}
+
+
+def _outputs(nb: dict, mime: str) -> list[str]:
+    out = []
+    for c in nb["cells"]:
+        for o in c.get("outputs", []):
+            data = o.get("data") or {}
+            if mime in data:
+                out.append("".join(data[mime]) if isinstance(data[mime], list) else data[mime])
+    return out
+
+
+def test_executed_notebooks_show_their_figures_and_filled_in_paragraphs(smoke_run):
+    """Every figure a notebook saves is shown inline (an image/png output each), and above it a
+    paragraph built from the data: numbers in it, no unfilled placeholder."""
+    import re
+
+    from roboagent_study.analysis.outputs import NOTEBOOK_OUTPUTS
+
+    for name in _notebooks(smoke_run):
+        if name in WITHOUT_PARAGRAPHS:
+            continue
+        nb = json.loads((smoke_run / "build" / "notebooks" / f"{name}.ipynb").read_text())
+        pngs, paragraphs = _outputs(nb, "image/png"), _outputs(nb, "text/markdown")
+        want = len(NOTEBOOK_OUTPUTS.get(name, {}).get("figures", ())) or 1
+        assert len(pngs) >= want, f"{name}: {len(pngs)} inline figures, expected {want}"
+        assert len(paragraphs) >= want, f"{name}: {len(paragraphs)} paragraphs for {want} figures"
+        for text in paragraphs:
+            assert re.search(r"\d", text), f"{name}: a paragraph without a number: {text[:200]}"
+            assert not re.search(r"\{[a-z_]*\}|\bnan\b|\bNone\b", text), f"{name}: unfilled: {text[:300]}"
+
+
+def test_the_kept_rollout_gifs_fit_the_cap_and_the_report_shows_them(smoke_run):
+    from roboagent_study.analysis.report import ReportConfig
+
+    config = ReportConfig.from_dict(_smoke_params(smoke_run)["report"])
+    gifs = sorted((smoke_run / "results" / "videos").glob("*.gif"))
+    assert gifs, "the evaluation notebook kept no rollout GIF"
+    assert sum(g.stat().st_size for g in gifs) <= config.videos_max_mb * 1e6
+    report = (smoke_run / "results" / "REPORT.md").read_text()
+    assert all(f"(videos/{g.name})" in report for g in gifs)
+    nb = json.loads((smoke_run / "build" / "notebooks" / "04_evaluation.ipynb").read_text())
+    assert len(_outputs(nb, "image/gif")) == len(gifs), "the evaluation notebook shows each kept GIF"
+
+
+def test_every_figure_and_table_file_is_a_stage_out(smoke_run):
+    """No figure or table is left over from a notebook that no longer writes it."""
+    from roboagent_study.analysis.outputs import NOTEBOOK_OUTPUTS, output_files
+
+    registered = {p for nb in NOTEBOOK_OUTPUTS for p in output_files(nb, smoke_run / "results")}
+    found = {p for d in ("figures", "tables") for p in (smoke_run / "results" / d).iterdir()}
+    assert found == registered, sorted(str(p) for p in found ^ registered)
 
 
 def test_report_tables_hold_the_smoke_evaluations(smoke_run):

@@ -1,7 +1,7 @@
 """What one evaluation run does: levels, tasks, activities, conditions, episodes, parallelism.
 
-``EvalConfig`` is built by the CLI (``roboagent-study evaluate``), the notebook
-(``notebooks/04_evaluate.py``) and the tests alike, from the ``evaluation`` section of
+``EvalConfig`` is built by the CLI (``roboagent-study evaluate``, the eval stages) and the
+tests alike, from the ``evaluation`` section of
 ``params.yaml`` when there is one (``EvalConfig.from_params``) and command-line overrides.
 Every field is checked on construction, so bad input fails before any rollout starts.
 """
