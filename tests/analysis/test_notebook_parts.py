@@ -150,3 +150,13 @@ def test_report_shows_the_kept_gifs(config):
     text = report.render_report(tables, [], config, "smoke", {}, generated="2024-01-01", package_versions={},
                                 videos=["videos/L1_ep0.gif"])
     assert "## Rollout videos" in text and "![L1_ep0](videos/L1_ep0.gif)" in text
+
+
+def test_the_training_paragraph_leaves_out_what_old_curves_did_not_log():
+    training = pd.DataFrame({"run": ["mt_act", "vil"], "steps": [10, 20], "epochs": [1, 2],
+                             "samples": [float("nan")] * 2, "epochs_seen": [float("nan")] * 2,
+                             "wall_s": [60.0, 120.0], "best_val_loss": [0.5, 0.7]})
+    text = captions.caption_training_curves(training, PAPER)
+    assert "10-20 optimiser steps" in text and "1.0-2.0 minutes" in text and "0.5000" in text, text
+    assert not PLACEHOLDER.search(text), text
+    assert str(PAPER["hyperparameters"]["mt_act"]["epochs"]) in text

@@ -56,14 +56,18 @@ def _episodes(table: pd.DataFrame) -> int:
 def caption_training_curves(training: pd.DataFrame, paper: Mapping[str, Any]) -> str:
     """``training``: ``study.training_times``."""
     hp = (paper.get("hyperparameters") or {}).get("mt_act") or {}
-    said = f"MT-ACT is trained {hp.get('epochs', '?')} epochs at batch size {hp.get('batch_size', '?')} " \
-           f"({hp.get('compute', 'compute not stated')})."
+    said = f"MT-ACT is trained {hp.get('epochs', '?')} epochs at batch size {hp.get('batch_size', '?')}; " \
+           f"compute: {hp.get('compute', 'not stated')}."
     if training.empty:
         return _paragraph("Training curves", "Training and validation loss of every run.", said,
                           "no run has written a curve yet (0 runs).")
-    s, e, w = training["samples"], training["epochs_seen"], training["wall_s"] / 60
-    ours = (f"{len(training)} runs saw {s.min():.0f}-{s.max():.0f} training samples "
-            f"({e.min():.2f}-{e.max():.2f} epochs) in {w.min():.1f}-{w.max():.1f} minutes each.")
+    spans = []
+    for col, what, scale, fmt in (("samples", "training samples", 1, ".0f"), ("epochs_seen", "epochs", 1, ".2f"),
+                                  ("steps", "optimiser steps", 1, ".0f"), ("wall_s", "minutes", 1 / 60, ".1f")):
+        x = training[col].astype(float).dropna() * scale
+        if len(x):
+            spans.append(f"{x.min():{fmt}}-{x.max():{fmt}} {what}")
+    ours = f"{len(training)} runs, each: " + ", ".join(spans) + "."
     best = training.set_index("run")["best_val_loss"]
     if "mt_act" in best.index and math.isfinite(best["mt_act"]):
         ours += f" MT-ACT's lowest validation loss is {best['mt_act']:.4f}."
@@ -173,18 +177,23 @@ def caption_whole_activities(table: pd.DataFrame) -> str:
     if t.empty:
         ours = NONE_YET
     else:
-        ours = "; ".join(f"{ACTIVITY_TITLES.get(r.activity, r.activity)} {100 * r.success_rate:.0f}% of "
-                         f"{int(r.n)} (progress {100 * r.progress:.0f}%)" for r in t.itertuples()) + "."
+        ours = " ".join(f"`{ev}` ({e['level'].iloc[0]}): " + "; ".join(
+            f"{ACTIVITY_TITLES.get(r.activity, r.activity)} {100 * r.success_rate:.0f}% of {int(r.n)} "
+            f"(progress {100 * r.progress:.0f}%)" for r in e.itertuples()) + "." for ev, e in t.groupby("eval", sort=False))
     return _paragraph("Whole activities", "Each activity played in one episode, task after task: full success "
                       "(bars) and progress, the mean share of its tasks done (diamonds).",
                       "tasks are evaluated one at a time; no whole-activity episodes.", ours)
 
 
-def caption_rollout(video: str, level: str, frames: int, success: bool | None) -> str:
+def caption_rollout(video: str | None, level: str, frames: int, success: bool | None) -> str:
+    """``video``: the kept GIF's name (None: no rollout was recorded)."""
+    shows = "Frames of one recorded evaluation episode, the four views the policy received side by side."
+    if video is None:
+        return _paragraph("A rollout", shows, "rollout videos on the project page.",
+                          "no rollout was recorded (0 videos kept).")
     outcome = {True: "succeeds", False: "fails", None: "ends"}[success]
-    return _paragraph(f"A rollout at {level}", "Frames of one recorded evaluation episode, the four views the "
-                      "policy received side by side.", "rollout videos on the project page.",
-                      f"`{video}`: {frames} frames at 5 Hz; the episode {outcome}.")
+    return _paragraph(f"A rollout at {level}", shows, "rollout videos on the project page.",
+                      f"`{video}`: {frames} frames (as kept: a downsized GIF may skip frames); the episode {outcome}.")
 
 
 # --------------------------------------------------------------------------------------
