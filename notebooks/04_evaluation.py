@@ -56,7 +56,8 @@ save_and_show(study_figs.draw("l4", tables), figures / "l4", captions.caption_l4
 
 # %%
 save_and_show(study_figs.draw("activities_by_level", tables), figures / "activities_by_level",
-              captions.caption_activities(tables["activity_by_level"], paper))
+              captions.caption_activities(tables["activity_by_level"], paper, config.roles["mt_act"],
+                                          config.roles["mt_act_noaug"]))
 save_and_show(study_figs.draw("skills", tables), figures / "skills", captions.caption_skills(tables["skill_by_level"]))
 save_and_show(study_figs.draw("universal_per_task", tables), figures / "universal_per_task",
               captions.caption_universal(tables["universal_per_task"], paper))

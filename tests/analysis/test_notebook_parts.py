@@ -160,3 +160,14 @@ def test_the_training_paragraph_leaves_out_what_old_curves_did_not_log():
     assert "10-20 optimiser steps" in text and "1.0-2.0 minutes" in text and "0.5000" in text, text
     assert not PLACEHOLDER.search(text), text
     assert str(PAPER["hyperparameters"]["mt_act"]["epochs"]) in text
+
+
+def test_the_activity_paragraph_counts_where_augmentation_helps(config):
+    rows = frame(episodes("mt_act", "L1", "flap_open_oven", 8), episodes("mt_act_noaug", "L1", "flap_open_oven", 3),
+                 episodes("mt_act", "L1", "pick_butter_drawer", 2),
+                 episodes("mt_act_noaug", "L1", "pick_butter_drawer", 5))
+    t = study.activity_by_level(rows, config)
+    text = captions.caption_activities(t, PAPER)
+    pairs = t[t["eval"] == "mt_act"][["activity"]].drop_duplicates()
+    # flap_open_oven counts in Heat Soup and Serve Soup (augmentation above), pick_butter in Baking Prep (below)
+    assert f"above MT-ACT without in 2 of {len(pairs)} (activity, level) pairs" in text, text

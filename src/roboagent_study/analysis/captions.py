@@ -120,15 +120,20 @@ def caption_l4(main: pd.DataFrame, paper: Mapping[str, Any]) -> str:
                       + ".")
 
 
-def caption_activities(table: pd.DataFrame, paper: Mapping[str, Any]) -> str:
-    """``table``: ``study.activity_by_level``."""
-    if table.empty:
-        ours = NONE_YET
+def caption_activities(table: pd.DataFrame, paper: Mapping[str, Any], mt_act: str = "mt_act",
+                       noaug: str = "mt_act_noaug") -> str:
+    """``table``: ``study.activity_by_level``; ``mt_act`` / ``noaug``: the evals of MT-ACT with and
+    without augmentation (``ReportConfig.roles``)."""
+    both = table[table["eval"].isin([mt_act, noaug])] if len(table) else table
+    pairs = both.pivot_table(index=["activity", "level"], columns="eval", values="success_rate") if len(both) else None
+    if pairs is None or not {mt_act, noaug} <= set(pairs.columns):
+        ours = f"{table['activity'].nunique() if len(table) else 0} activities evaluated; MT-ACT with and " \
+               f"without augmentation {NONE_YET}."
     else:
-        l1 = table[table["level"] == "L1"]
-        best = l1.sort_values("success_rate", ascending=False).iloc[0] if len(l1) else table.iloc[0]
-        ours = (f"{table['activity'].nunique()} activities, {_episodes(table)} task episodes; the highest L1 "
-                f"success is {best['label']} on {best['title']}: {_rate(table, eval=best['eval'], activity=best['activity'], level=best['level'])}.")
+        pairs = pairs.dropna()
+        better = int((pairs[mt_act] > pairs[noaug]).sum())
+        ours = (f"MT-ACT with augmentation is above MT-ACT without in {better} of {len(pairs)} (activity, level) "
+                f"pairs, over {_episodes(both)} task episodes.")
     return _paragraph("Per activity", "Each method's success over the tasks of each activity at L1-L3.",
                       claim_text(paper, "aug_every_activity"), ours)
 
@@ -179,7 +184,8 @@ def caption_whole_activities(table: pd.DataFrame) -> str:
     else:
         ours = " ".join(f"`{ev}` ({e['level'].iloc[0]}): " + "; ".join(
             f"{ACTIVITY_TITLES.get(r.activity, r.activity)} {100 * r.success_rate:.0f}% of {int(r.n)} "
-            f"(progress {100 * r.progress:.0f}%)" for r in e.itertuples()) + "." for ev, e in t.groupby("eval", sort=False))
+            f"(progress {100 * r.progress:.0f}%)" for r in e.itertuples()) + "."
+            for ev, e in t.groupby("eval", sort=False))
     return _paragraph("Whole activities", "Each activity played in one episode, task after task: full success "
                       "(bars) and progress, the mean share of its tasks done (diamonds).",
                       "tasks are evaluated one at a time; no whole-activity episodes.", ours)
