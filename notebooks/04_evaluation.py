@@ -85,7 +85,8 @@ for gif in kept:
 frames = videos.read_gif(kept[0]) if kept else []
 level = kept[0].name.split("_")[0] if kept else "L1"
 save_and_show(study_figs.fig_rollout_strip(frames, kept[0].stem if kept else ""), figures / "rollout_strip",
-              captions.caption_rollout(kept[0].name if kept else None, level, len(frames), None))
+              captions.caption_rollout(kept[0].name if kept else None, level, len(frames),
+                                       videos.rollout_success(rows, universal, kept[0].name) if kept else None))
 
 # %% [markdown]
 # ## What the tasks measure: the task audit

@@ -171,3 +171,12 @@ def test_the_activity_paragraph_counts_where_augmentation_helps(config):
     pairs = t[t["eval"] == "mt_act"][["activity"]].drop_duplicates()
     # flap_open_oven counts in Heat Soup and Serve Soup (augmentation above), pick_butter in Baking Prep (below)
     assert f"above MT-ACT without in 2 of {len(pairs)} (activity, level) pairs" in text, text
+
+
+def test_rollout_success_reads_the_kept_gifs_episode(rows):
+    rows = rows.assign(eval=rows["eval"])
+    assert videos.rollout_success(rows, "mt_act", "L1_flap_open_oven_none_ep7.gif") is True     # 8 of 10: ep 0-7
+    assert videos.rollout_success(rows, "mt_act", "L1_flap_open_oven_none_ep8.gif") is False
+    assert videos.rollout_success(rows, "mt_act_robustness", "L1_flap_open_oven_blocked_1_ep9.gif") is False
+    assert videos.rollout_success(rows, "mt_act", "L2_flap_open_oven_none_ep0.gif") is None     # not evaluated
+    assert videos.rollout_success(rows, "mt_act", "odd.gif") is None

@@ -9,10 +9,12 @@ is left behind and the error says by how much.
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from ..constants import CONTROL_HZ
 from ..evaluation.video import write_gif
@@ -28,6 +30,22 @@ def read_gif(path: str | os.PathLike) -> list[np.ndarray]:
     import imageio.v2 as imageio
 
     return [np.asarray(f)[..., :3] for f in imageio.mimread(str(path), memtest=False)]
+
+
+#: A kept GIF's name: ``<level>_<task or activity>_<condition>_ep<episode>.gif`` (``evaluation.runner``'s
+#: ``<level>/<unit>_<condition>_ep<episode>`` with the level folder prefixed).
+KEPT_NAME = re.compile(r"^(?P<level>[^_]+)_(?P<unit>.+)_(?P<condition>none|blocked_\d+|perturbed)_ep(?P<episode>\d+)\.gif$")
+
+
+def rollout_success(rows: pd.DataFrame, eval_name: str, gif_name: str) -> bool | None:
+    """Whether the episode a kept GIF shows succeeded, from the eval's rows; None if not found."""
+    m = KEPT_NAME.match(gif_name)
+    if m is None or rows.empty:
+        return None
+    r = rows[(rows["eval"] == eval_name) & (rows["level"] == m["level"]) & (rows["condition"] == m["condition"])
+             & (rows["episode"].astype(int) == int(m["episode"]))
+             & ((rows["task"] == m["unit"]) | (rows["activity"] == m["unit"]))]
+    return bool(int(r["success"].iloc[0])) if len(r) == 1 else None
 
 
 def choose_videos(video_dir: str | os.PathLike, per_level: int) -> list[Path]:
