@@ -43,7 +43,8 @@ def fig_training_curves(curves: Mapping[str, pd.DataFrame]) -> Figure:
         x = "samples" if "samples" in m and m["samples"].notna().any() else "step"
         color = f"C{i % 10}"
         train = m.dropna(subset=["train_loss"]) if "train_loss" in m else m.iloc[:0]
-        train_ax.plot(train[x], train["train_loss"], lw=1, color=color, label=run)
+        # markers too: a short run logs a single training point
+        train_ax.plot(train[x], train["train_loss"], lw=1, marker=".", ms=3, color=color, label=run)
         val = m.dropna(subset=["val_loss"]) if "val_loss" in m else m.iloc[:0]
         val_ax.plot(val[x], val["val_loss"], "o-", ms=3, lw=0.8, color=color)
     for ax, what in ((train_ax, "training loss"), (val_ax, "validation loss")):

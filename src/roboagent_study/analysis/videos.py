@@ -34,7 +34,8 @@ def read_gif(path: str | os.PathLike) -> list[np.ndarray]:
 
 #: A kept GIF's name: ``<level>_<task or activity>_<condition>_ep<episode>.gif`` (``evaluation.runner``'s
 #: ``<level>/<unit>_<condition>_ep<episode>`` with the level folder prefixed).
-KEPT_NAME = re.compile(r"^(?P<level>[^_]+)_(?P<unit>.+)_(?P<condition>none|blocked_\d+|perturbed)_ep(?P<episode>\d+)\.gif$")
+KEPT_NAME = re.compile(
+    r"^(?P<level>[^_]+)_(?P<unit>.+)_(?P<condition>none|blocked_\d+|perturbed)_ep(?P<episode>\d+)\.gif$")
 
 
 def rollout_success(rows: pd.DataFrame, eval_name: str, gif_name: str) -> bool | None:
