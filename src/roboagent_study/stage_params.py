@@ -44,6 +44,11 @@ STAGE_KEYS: dict[str, list[str]] = {
     "search": ["searches.{key}", "runs.{item[run]}", "policies", "trainer", "training_data", "task_sets",
                "budgets"],
     "audit": ["audit"],
+    "training_report": ["report", "policies", "trainer", "runs", "training_data", "task_sets", "budgets",
+                        "plasticity_runs", "finetune_runs", "evals"],
+    "evaluation_report": ["report", "audit.out"],
+    "ablations_report": ["report"],
+    "plasticity_report": ["report"],
     "report": ["report", "policies", "trainer", "runs", "training_data", "task_sets", "collect.out", "augment",
                "audit.out", "plasticity", "budgets", "plasticity_runs", "finetune_runs", "evals"],
 }
