@@ -191,15 +191,16 @@ runs:
   # ablations, on the 8 ablation tasks at one short budget (abl_base: chunk 20, FiLM, 2 copies). A short
   # run needs a faster start: lr 3e-4 with 50 warm-up steps reached validation loss 0.316 against
   # 0.373 for the long runs' 1e-4 / 200.
-  abl_base: {policy: mt_act, budget: ablation, data: {tasks: $ablation}, trainer: {lr: 3.0e-4, warmup_steps: 50}}
-  abl_film_off: {policy: mt_act, budget: ablation, params: {film: false}, data: {tasks: $ablation}, trainer: {lr: 3.0e-4, warmup_steps: 50}}
-  abl_chunk10: {policy: mt_act, budget: ablation, params: {chunk_size: 10}, data: {tasks: $ablation}, trainer: {lr: 3.0e-4, warmup_steps: 50}}
-  abl_chunk40: {policy: mt_act, budget: ablation, params: {chunk_size: 40}, data: {tasks: $ablation}, trainer: {lr: 3.0e-4, warmup_steps: 50}}
-  abl_aug0: {policy: mt_act, budget: ablation, data: {tasks: $ablation, augmented_copies: 0}, trainer: {lr: 3.0e-4, warmup_steps: 50}}
-  abl_aug1: {policy: mt_act, budget: ablation, data: {tasks: $ablation, augmented_copies: 1}, trainer: {lr: 3.0e-4, warmup_steps: 50}}
+  abl_base: &abl {policy: mt_act, budget: ablation, data: &abl_data {tasks: $ablation},
+                  trainer: {lr: 3.0e-4, warmup_steps: 50}}
+  # the other ablations: abl_base's recipe (`<<: *abl`) with one change each
+  abl_film_off: {<<: *abl, params: {film: false}}
+  abl_chunk10: {<<: *abl, params: {chunk_size: 10}}
+  abl_chunk40: {<<: *abl, params: {chunk_size: 40}}
+  abl_aug0: {<<: *abl, data: {<<: *abl_data, augmented_copies: 0}}
+  abl_aug1: {<<: *abl, data: {<<: *abl_data, augmented_copies: 1}}
   # Success against data size (beyond the paper; not in the default study, for its time budget): add
-  #   abl_frac25: {policy: mt_act, budget: ablation, data: {tasks: $ablation, augmented_copies: 0,
-  #                trajectory_fraction: 0.25}, trainer: {lr: 3.0e-4, warmup_steps: 50}}
+  #   abl_frac25: {<<: *abl, data: {<<: *abl_data, augmented_copies: 0, trajectory_fraction: 0.25}}
   # with an eval `abl_frac25: {run: abl_frac25, levels: [L1], tasks: $ablation, episodes: 5}` and
   # `report.data_size: {0.25: abl_frac25, 1.0: abl_aug0}`.
   # single vs multi-task on Heat Soup: one single-task ACT per task, one policy for the activity
@@ -256,24 +257,26 @@ evaluation:
 # depend on the task, level and episode only), so the report pairs them. Main comparisons: L1 on
 # all 38 tasks, L2 on `l2_main` (19 tasks, all 12 skills; ~10 min more than the 8 ablation tasks).
 evals:
-  mt_act: {run: mt_act, tasks_by_level: {L2: [$l2_main]}}
-  mt_act_noaug: {run: mt_act_noaug, tasks_by_level: {L2: [$l2_main]}}
-  vil: {run: vil, tasks_by_level: {L2: [$l2_main]}}
-  cacti: {run: cacti, tasks_by_level: {L2: [$l2_main]}}
-  rt1: {run: rt1, tasks_by_level: {L2: [$l2_main]}}
-  bet: {run: bet, tasks_by_level: {L2: [$l2_main]}}
+  mt_act: &main_eval {run: mt_act, tasks_by_level: {L2: [$l2_main]}}
+  mt_act_noaug: {<<: *main_eval, run: mt_act_noaug}
+  vil: {<<: *main_eval, run: vil}
+  cacti: {<<: *main_eval, run: cacti}
+  rt1: {<<: *main_eval, run: rt1}
+  bet: {<<: *main_eval, run: bet}
   # success against training time: the universal policy's weights after 4 and 10 of its 16 minutes
   mt_act_4min: {run: mt_act, checkpoint: snapshot_4min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
   mt_act_10min: {run: mt_act, checkpoint: snapshot_10min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
   mt_act_robustness: {run: mt_act, levels: [L1], tasks: $heat_soup, episodes: 5,
                       conditions: [none, blocked_1, blocked_2, blocked_3, perturbed], videos_per_level: 1}
   mt_act_activities: {run: mt_act, levels: [L1], tasks: [], activities: all, episodes: 5, videos_per_level: 1}
-  abl_base: {run: abl_base, levels: [L1, L2, L3], tasks: [$ablation, "@L3"], episodes: 5, videos_per_level: 0}
-  abl_film_off: {run: abl_film_off, levels: [L1, L2, L3], tasks: [$ablation, "@L3"], episodes: 5, videos_per_level: 0}
-  abl_chunk10: {run: abl_chunk10, levels: [L1, L2, L3], tasks: [$ablation, "@L3"], episodes: 5, videos_per_level: 0}
-  abl_chunk40: {run: abl_chunk40, levels: [L1, L2, L3], tasks: [$ablation, "@L3"], episodes: 5, videos_per_level: 0}
-  abl_aug0: {run: abl_aug0, levels: [L1, L2, L3], tasks: [$ablation, "@L3"], episodes: 5, videos_per_level: 0}
-  abl_aug1: {run: abl_aug1, levels: [L1, L2, L3], tasks: [$ablation, "@L3"], episodes: 5, videos_per_level: 0}
+  # the ablations: the 8 ablation tasks at L1 / L2 and the held-out tasks at L3, 5 episodes each
+  abl_base: &abl_eval {run: abl_base, levels: [L1, L2, L3], tasks: [$ablation, "@L3"], episodes: 5,
+                       videos_per_level: 0}
+  abl_film_off: {<<: *abl_eval, run: abl_film_off}
+  abl_chunk10: {<<: *abl_eval, run: abl_chunk10}
+  abl_chunk40: {<<: *abl_eval, run: abl_chunk40}
+  abl_aug0: {<<: *abl_eval, run: abl_aug0}
+  abl_aug1: {<<: *abl_eval, run: abl_aug1}
   sta_flap_open_oven: {run: sta_flap_open_oven, levels: [L1], tasks: [flap_open_oven], videos_per_level: 0}
   sta_pick_bowl_table: {run: sta_pick_bowl_table, levels: [L1], tasks: [pick_bowl_table], videos_per_level: 0}
   sta_slide_in_bowl: {run: sta_slide_in_bowl, levels: [L1], tasks: [slide_in_bowl], videos_per_level: 0}
@@ -399,34 +402,25 @@ profiles:
       ablation: {samples: null, epochs: 2000}
       heat_soup: {samples: null, epochs: 2000}
       plasticity: {samples: null, epochs: 2000}
-    # Every run gets the paper's recipe: 2000 epochs, no time budget, the batch size and learning rate
-    # of the paper's tables (the runs' learning rates and warm-ups above are undone;
-    # the budgets above give every group 2,000 epochs).
-    # MT-ACT's table (lr 1e-5, batch 8) for MT-ACT, its ablations, single-task ACT and, as the paper
-    # states no recipe of theirs, VIL and CACTI; RT-1's table (lr 1e-4, batch 64) for RT-1 and for BeT,
-    # which the paper searched over the same grid.
+    # Every run gets the paper's recipe: 2000 epochs (the budgets above), no time budget, the batch size
+    # and learning rate of the paper's tables. The trainer above is MT-ACT's table (lr 1e-5, batch 8): the
+    # runs that set their own learning rate, warm-up or batch get it back here, as the paper states no
+    # recipe of VIL's and CACTI's; RT-1's table (lr 1e-4, batch 64) for RT-1 and for BeT, which the paper
+    # searched over the same grid. A run not listed sets none of the three (tests/test_profiles.py checks).
     runs:
-      mt_act: {trainer: &paper_act {lr: 1.0e-5, batch_size: 8, warmup_steps: 0}}
-      mt_act_noaug: {trainer: *paper_act}
-      vil: {trainer: *paper_act}
-      cacti: {trainer: *paper_act}
-      rt1: {trainer: &paper_rt1 {lr: 1.0e-4, batch_size: 64, warmup_steps: 0}}
-      bet: {trainer: *paper_rt1}
-      abl_base: {trainer: *paper_act}
-      abl_film_off: {trainer: *paper_act}
-      abl_chunk10: {trainer: *paper_act}
-      abl_chunk40: {trainer: *paper_act}
-      abl_aug0: {trainer: *paper_act}
-      abl_aug1: {trainer: *paper_act}
-      sta_flap_open_oven: {trainer: *paper_act}
-      sta_pick_bowl_table: {trainer: *paper_act}
-      sta_slide_in_bowl: {trainer: *paper_act}
-      sta_flap_close_oven: {trainer: *paper_act}
-      heat_soup_multi: {trainer: *paper_act}
-    plasticity_runs:
-      sta_place_toast_oven: {trainer: *paper_act}
+      vil: &paper_act {trainer: {lr: 1.0e-5, batch_size: 8, warmup_steps: 0}}
+      cacti: *paper_act
+      rt1: &paper_rt1 {trainer: {lr: 1.0e-4, batch_size: 64, warmup_steps: 0}}
+      bet: *paper_rt1
+      abl_base: *paper_act
+      abl_film_off: *paper_act
+      abl_chunk10: *paper_act
+      abl_chunk40: *paper_act
+      abl_aug0: *paper_act
+      abl_aug1: *paper_act
+    plasticity_runs: {}       # (none sets its own)
     finetune_runs:
-      mt_act_plastic: {trainer: *paper_act}
+      mt_act_plastic: *paper_act
     collect:
       demos_per_task: 200     # RoboSet(MT-ACT): 7,500 trajectories over 38 tasks
       image_size: [240, 424]

@@ -92,3 +92,33 @@ def test_every_params_mapping_has_keys_dvc_can_sort():
                 walk(v, f"{where}[{i}]")
 
     walk(yaml.safe_load(PARAMS.read_text()), "")
+
+
+def test_aliased_sections_load_as_separate_copies(tmp_path, monkeypatch):
+    """params.yaml writes the ablation recipe once (``<<: *abl``): YAML loads an alias as the very
+    object it names, so a stage editing one run's dict would edit every run that shares it."""
+    monkeypatch.delenv("ROBOAGENT_SCALE", raising=False)
+    path = tmp_path / "params.yaml"
+    path.write_text("runs:\n  a: &r {data: {tasks: [x]}}\n  b: {<<: *r, policy: p}\n  c: *r\n")
+    runs = load_params(path, "default")["runs"]
+    runs["a"]["data"]["tasks"].append("y")
+    assert runs["b"]["data"] == {"tasks": ["x"]} and runs["c"]["data"] == {"tasks": ["x"]}
+
+
+@pytest.mark.parametrize("scale", SCALES)
+def test_each_ablation_run_is_abl_base_with_its_own_change(scale, monkeypatch):
+    """The ablations differ from abl_base in the one setting they ablate and nothing else."""
+    monkeypatch.delenv("ROBOAGENT_SCALE", raising=False)
+    params = load_params(PARAMS, scale)
+    base = config_from_params(params, "abl_base")
+    changed = {"abl_film_off": {("policy", "film")}, "abl_chunk10": {("policy", "chunk_size")},
+               "abl_chunk40": {("policy", "chunk_size")}, "abl_aug0": {("data", "augmented_copies")},
+               "abl_aug1": {("data", "augmented_copies")}}
+    for run, want in changed.items():
+        config = config_from_params(params, run)
+        got = {(part, k) for part in ("policy", "trainer", "data")
+               for k in set(config[part]) | set(base[part])
+               if part != "policy" and config[part].get(k) != base[part].get(k)}
+        got |= {("policy", k) for k in config["policy"]["params"]
+                if config["policy"]["params"][k] != base["policy"]["params"].get(k)}
+        assert got == want, (run, got)

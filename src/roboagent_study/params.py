@@ -21,6 +21,16 @@ PARAMS_FILE = "params.yaml"
 SCALE_ENV = "ROBOAGENT_SCALE"
 
 
+def _unshared(node: Any) -> Any:
+    """``node`` rebuilt with a fresh dict / list at every level: YAML aliases (``*abl``, ``<<: *abl``)
+    load as one object shared by every place that names it, so editing one run would edit them all."""
+    if isinstance(node, dict):
+        return {k: _unshared(v) for k, v in node.items()}
+    if isinstance(node, list):
+        return [_unshared(v) for v in node]
+    return node
+
+
 def deep_merge(base: dict, override: dict) -> dict:
     """``base`` with ``override`` merged in (dicts recursively, everything else replaced)."""
     out = copy.deepcopy(base)
@@ -56,7 +66,7 @@ def load_params(path: str | os.PathLike | None = None, scale: str | None = None)
 
     ``scale``: explicit, else ``$ROBOAGENT_SCALE`` (see :func:`_env_scale`), else params.yaml's."""
     path = Path(path) if path else find_params_file()
-    raw = yaml.safe_load(Path(path).read_text()) or {}
+    raw = _unshared(yaml.safe_load(Path(path).read_text()) or {})
     scale = scale or _env_scale(raw.get("scale", "default"), path) or raw.get("scale", "default")
     if scale not in SCALES:
         raise ValueError(f"unknown scale {scale!r} in {path}; valid scales: {SCALES}")
