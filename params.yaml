@@ -192,15 +192,17 @@ runs:
   # run needs a faster start: lr 3e-4 with 50 warm-up steps reached validation loss 0.316 against
   # 0.373 for the long runs' 1e-4 / 200.
   abl_base: &abl {policy: mt_act, budget: ablation, data: &abl_data {tasks: $ablation},
-                  trainer: {lr: 3.0e-4, warmup_steps: 50}}
-  # the other ablations: abl_base's recipe (`<<: *abl`) with one change each
-  abl_film_off: {<<: *abl, params: {film: false}}
-  abl_chunk10: {<<: *abl, params: {chunk_size: 10}}
-  abl_chunk40: {<<: *abl, params: {chunk_size: 40}}
-  abl_aug0: {<<: *abl, data: {<<: *abl_data, augmented_copies: 0}}
-  abl_aug1: {<<: *abl, data: {<<: *abl_data, augmented_copies: 1}}
+                  trainer: &abl_trainer {lr: 3.0e-4, warmup_steps: 50}}
+  # the other ablations: abl_base's recipe with one change each. Nested sections merge (`{<<: *abl_data}`)
+  # rather than alias: `dvc exp run -S` writes every run's values back, and a shared one would be overwritten
+  abl_film_off: {<<: *abl, params: {film: false}, data: {<<: *abl_data}, trainer: {<<: *abl_trainer}}
+  abl_chunk10: {<<: *abl, params: {chunk_size: 10}, data: {<<: *abl_data}, trainer: {<<: *abl_trainer}}
+  abl_chunk40: {<<: *abl, params: {chunk_size: 40}, data: {<<: *abl_data}, trainer: {<<: *abl_trainer}}
+  abl_aug0: {<<: *abl, data: {<<: *abl_data, augmented_copies: 0}, trainer: {<<: *abl_trainer}}
+  abl_aug1: {<<: *abl, data: {<<: *abl_data, augmented_copies: 1}, trainer: {<<: *abl_trainer}}
   # Success against data size (beyond the paper; not in the default study, for its time budget): add
-  #   abl_frac25: {<<: *abl, data: {<<: *abl_data, augmented_copies: 0, trajectory_fraction: 0.25}}
+  #   abl_frac25: {<<: *abl, data: {<<: *abl_data, augmented_copies: 0, trajectory_fraction: 0.25},
+  #                trainer: {<<: *abl_trainer}}
   # with an eval `abl_frac25: {run: abl_frac25, levels: [L1], tasks: $ablation, episodes: 5}` and
   # `report.data_size: {0.25: abl_frac25, 1.0: abl_aug0}`.
   # single vs multi-task on Heat Soup: one single-task ACT per task, one policy for the activity
@@ -257,12 +259,12 @@ evaluation:
 # depend on the task, level and episode only), so the report pairs them. Main comparisons: L1 on
 # all 38 tasks, L2 on `l2_main` (19 tasks, all 12 skills; ~10 min more than the 8 ablation tasks).
 evals:
-  mt_act: &main_eval {run: mt_act, tasks_by_level: {L2: [$l2_main]}}
-  mt_act_noaug: {<<: *main_eval, run: mt_act_noaug}
-  vil: {<<: *main_eval, run: vil}
-  cacti: {<<: *main_eval, run: cacti}
-  rt1: {<<: *main_eval, run: rt1}
-  bet: {<<: *main_eval, run: bet}
+  mt_act: {run: mt_act, tasks_by_level: &main_l2 {L2: [$l2_main]}}
+  mt_act_noaug: {run: mt_act_noaug, tasks_by_level: {<<: *main_l2}}
+  vil: {run: vil, tasks_by_level: {<<: *main_l2}}
+  cacti: {run: cacti, tasks_by_level: {<<: *main_l2}}
+  rt1: {run: rt1, tasks_by_level: {<<: *main_l2}}
+  bet: {run: bet, tasks_by_level: {<<: *main_l2}}
   # success against training time: the universal policy's weights after 4 and 10 of its 16 minutes
   mt_act_4min: {run: mt_act, checkpoint: snapshot_4min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
   mt_act_10min: {run: mt_act, checkpoint: snapshot_10min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
@@ -408,19 +410,19 @@ profiles:
     # recipe of VIL's and CACTI's; RT-1's table (lr 1e-4, batch 64) for RT-1 and for BeT, which the paper
     # searched over the same grid. A run not listed sets none of the three (tests/test_profiles.py checks).
     runs:
-      vil: &paper_act {trainer: {lr: 1.0e-5, batch_size: 8, warmup_steps: 0}}
-      cacti: *paper_act
-      rt1: &paper_rt1 {trainer: {lr: 1.0e-4, batch_size: 64, warmup_steps: 0}}
-      bet: *paper_rt1
-      abl_base: *paper_act
-      abl_film_off: *paper_act
-      abl_chunk10: *paper_act
-      abl_chunk40: *paper_act
-      abl_aug0: *paper_act
-      abl_aug1: *paper_act
+      vil: {trainer: &paper_act {lr: 1.0e-5, batch_size: 8, warmup_steps: 0}}
+      cacti: {trainer: {<<: *paper_act}}
+      rt1: {trainer: &paper_rt1 {lr: 1.0e-4, batch_size: 64, warmup_steps: 0}}
+      bet: {trainer: {<<: *paper_rt1}}
+      abl_base: {trainer: {<<: *paper_act}}
+      abl_film_off: {trainer: {<<: *paper_act}}
+      abl_chunk10: {trainer: {<<: *paper_act}}
+      abl_chunk40: {trainer: {<<: *paper_act}}
+      abl_aug0: {trainer: {<<: *paper_act}}
+      abl_aug1: {trainer: {<<: *paper_act}}
     plasticity_runs: {}       # (none sets its own)
     finetune_runs:
-      mt_act_plastic: *paper_act
+      mt_act_plastic: {trainer: {<<: *paper_act}}
     collect:
       demos_per_task: 200     # RoboSet(MT-ACT): 7,500 trajectories over 38 tasks
       image_size: [240, 424]
