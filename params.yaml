@@ -6,7 +6,7 @@ seed: 0
 
 collect:
   out: data/roboset_sim
-  tasks: [train]            # every training task (38); or a list of task names
+  tasks: [$train]           # every training task (38); or task names and sets (see task_sets)
   demos_per_task: 24        # Pick / Place tasks get 1.5x (about 40% of trajectories)
   scenes: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]
   image_size: [72, 128]     # RoboSet's 240x424 aspect; sides divisible by 8 train 4x faster
@@ -148,8 +148,10 @@ training_data:
   val_fraction: 0.1
   cache_dir: data/cache       # norm_stats.json + instruction embeddings, beside (not inside) the data
 
-# Named task lists that runs (`data.tasks: $name`) and evals (`tasks: [$name]`) refer to, so a
-# profile can change them in one place. Evals also know `@activities`, `@<activity>`, `@L3`, `@L4`.
+# Named task lists, so a profile can change them in one place. A task list names a set by `$name`
+# among its entries, e.g. `data: {tasks: [$ablation]}` of a run, `tasks: [$ablation, $L3]` of an eval.
+# Evals and collect also know the registry's sets (sim/task_sets.py): `$activities`, `$<activity>`
+# (e.g. `$heat_soup`), `$train`, `$L3`, `$L4`; a set here may not reuse their names.
 task_sets:
   ablation: [pick_butter_drawer, place_butter_table, slide_open_drawer, slide_close_drawer,
              flap_open_oven, flap_close_oven, uncap_jar, cap_jar]   # 8 tasks, 7 skills
@@ -159,7 +161,6 @@ task_sets:
             flap_close_oven, uncap_jar, cap_jar, plunge_toaster, wipe_counter_r2l, slide_in_bowl, slide_out_bowl,
             pick_bowl_table, pick_lid_table, pick_teabag_jar, pick_towel_oven, place_bowl_drawer, place_lid_table,
             place_teabag_mug]
-  heat_soup: [flap_open_oven, pick_bowl_table, slide_in_bowl, flap_close_oven]
 
 # The training budget of each comparison group (training/train.py apply_budget): every run naming
 # a budget stops by it alone (a run cannot set max_steps / time_budget_min besides), so a group's
@@ -191,7 +192,7 @@ runs:
   # ablations, on the 8 ablation tasks at one short budget (abl_base: chunk 20, FiLM, 2 copies). A short
   # run needs a faster start: lr 3e-4 with 50 warm-up steps reached validation loss 0.316 against
   # 0.373 for the long runs' 1e-4 / 200.
-  abl_base: &abl {policy: mt_act, budget: ablation, data: &abl_data {tasks: $ablation},
+  abl_base: &abl {policy: mt_act, budget: ablation, data: &abl_data {tasks: [$ablation]},
                   trainer: &abl_trainer {lr: 3.0e-4, warmup_steps: 50}}
   # the other ablations: abl_base's recipe with one change each. Nested sections merge (`{<<: *abl_data}`)
   # rather than alias: `dvc exp run -S` writes every run's values back, and a shared one would be overwritten
@@ -203,14 +204,16 @@ runs:
   # Success against data size (beyond the paper; not in the default study, for its time budget): add
   #   abl_frac25: {<<: *abl, data: {<<: *abl_data, augmented_copies: 0, trajectory_fraction: 0.25},
   #                trainer: {<<: *abl_trainer}}
-  # with an eval `abl_frac25: {run: abl_frac25, levels: [L1], tasks: $ablation, episodes: 5}` and
+  # with an eval `abl_frac25: {run: abl_frac25, levels: [L1], tasks: [$ablation], episodes: 5}` and
   # `report.data_size: {0.25: abl_frac25, 1.0: abl_aug0}`.
   # single vs multi-task on Heat Soup: one single-task ACT per task, one policy for the activity
   sta_flap_open_oven: {policy: single_task_act, budget: heat_soup, data: {tasks: [flap_open_oven]}}
   sta_pick_bowl_table: {policy: single_task_act, budget: heat_soup, data: {tasks: [pick_bowl_table]}}
   sta_slide_in_bowl: {policy: single_task_act, budget: heat_soup, data: {tasks: [slide_in_bowl]}}
   sta_flap_close_oven: {policy: single_task_act, budget: heat_soup, data: {tasks: [flap_close_oven]}}
-  heat_soup_multi: {policy: mt_act, budget: heat_soup, data: {tasks: $heat_soup}}
+  # (the Heat Soup activity's tasks, $heat_soup of the evals: training knows params.yaml's task_sets only)
+  heat_soup_multi: {policy: mt_act, budget: heat_soup,
+                    data: {tasks: [flap_open_oven, pick_bowl_table, slide_in_bowl, flap_close_oven]}}
 
 # Runs on the plasticity task's data (DVC stage train_plasticity@<run>).
 plasticity_runs:
@@ -241,9 +244,9 @@ plasticity:
 # machine's load) on the ablation tasks' demonstrations. The study's runs keep the paper's choice;
 # the report puts what the search chose beside it (results/search/<name>.json).
 searches:
-  rt1: {run: rt1, grid: paper, data: {dirs: [data/roboset_sim], tasks: $ablation},
+  rt1: {run: rt1, grid: paper, data: {dirs: [data/roboset_sim], tasks: [$ablation]},
         trainer: {max_steps: 40, time_budget_min: null, warmup_steps: 0}}
-  bet: {run: bet, grid: paper, data: {dirs: [data/roboset_sim], tasks: $ablation},
+  bet: {run: bet, grid: paper, data: {dirs: [data/roboset_sim], tasks: [$ablation]},
         trainer: {max_steps: 40, time_budget_min: null, warmup_steps: 0}}
 
 # Rollouts (evaluation/config.py: EvalConfig documents each field).
@@ -268,11 +271,11 @@ evals:
   # success against training time: the universal policy's weights after 4 and 10 of its 16 minutes
   mt_act_4min: {run: mt_act, checkpoint: snapshot_4min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
   mt_act_10min: {run: mt_act, checkpoint: snapshot_10min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
-  mt_act_robustness: {run: mt_act, levels: [L1], tasks: $heat_soup, episodes: 5,
+  mt_act_robustness: {run: mt_act, levels: [L1], tasks: [$heat_soup], episodes: 5,
                       conditions: [none, blocked_1, blocked_2, blocked_3, perturbed], videos_per_level: 1}
   mt_act_activities: {run: mt_act, levels: [L1], tasks: [], activities: all, episodes: 5, videos_per_level: 1}
   # the ablations: the 8 ablation tasks at L1 / L2 and the held-out tasks at L3, 5 episodes each
-  abl_base: &abl_eval {run: abl_base, levels: [L1, L2, L3], tasks: [$ablation, "@L3"], episodes: 5,
+  abl_base: &abl_eval {run: abl_base, levels: [L1, L2, L3], tasks: [$ablation, $L3], episodes: 5,
                        videos_per_level: 0}
   abl_film_off: {<<: *abl_eval, run: abl_film_off}
   abl_chunk10: {<<: *abl_eval, run: abl_chunk10}
@@ -283,7 +286,7 @@ evals:
   sta_pick_bowl_table: {run: sta_pick_bowl_table, levels: [L1], tasks: [pick_bowl_table], videos_per_level: 0}
   sta_slide_in_bowl: {run: sta_slide_in_bowl, levels: [L1], tasks: [slide_in_bowl], videos_per_level: 0}
   sta_flap_close_oven: {run: sta_flap_close_oven, levels: [L1], tasks: [flap_close_oven], videos_per_level: 0}
-  heat_soup_multi: {run: heat_soup_multi, levels: [L1], tasks: $heat_soup, videos_per_level: 0}
+  heat_soup_multi: {run: heat_soup_multi, levels: [L1], tasks: [$heat_soup], videos_per_level: 0}
   plastic_new_task: {run: mt_act_plastic, levels: [L1, L2, L3], tasks: [place_toast_oven], videos_per_level: 1}
   plastic_single: {run: sta_place_toast_oven, levels: [L1, L2, L3], tasks: [place_toast_oven], videos_per_level: 0}
   plastic_activities: {run: mt_act_plastic, levels: [L1], tasks: [], activities: all, episodes: 5, videos_per_level: 0}

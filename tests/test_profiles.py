@@ -4,10 +4,12 @@ and $ROBOAGENT_SCALE cannot make a DVC stage run a scale params.yaml does not re
 from pathlib import Path
 
 import pytest
+import yaml
 
 from roboagent_study.params import SCALES, load_params
 from roboagent_study.policies.registry import make_config
 from roboagent_study.reference import paper_numbers
+from roboagent_study.sim.task_sets import builtin_task_sets
 from roboagent_study.training.train import RUN_SECTIONS, config_from_params
 from roboagent_study.training.trainer import TrainerConfig
 
@@ -122,3 +124,22 @@ def test_each_ablation_run_is_abl_base_with_its_own_change(scale, monkeypatch):
         got |= {("policy", k) for k in config["policy"]["params"]
                 if config["policy"]["params"][k] != base["policy"]["params"].get(k)}
         assert got == want, (run, got)
+
+
+def test_task_set_references_have_one_spelling(monkeypatch):
+    """A set is `$name` among a task list's entries; the string form and the old `@name` are
+    refused with the value and what to write (params.expand_task_sets)."""
+    from roboagent_study.params import expand_task_sets
+
+    sets = {"ablation": ["a", "b"]}
+    assert expand_task_sets(["$ablation", "c", "a"], sets) == ["a", "b", "c"]
+    assert expand_task_sets("cap_jar", sets) == "cap_jar" and expand_task_sets(None, sets) is None
+    with pytest.raises(ValueError, match=r"runs.x.data.tasks: '\$ablation' is a string; .* write \[\$ablation\]"):
+        expand_task_sets("$ablation", sets, where="runs.x.data.tasks")
+    with pytest.raises(ValueError, match=r"evals.x.tasks: '@ablation': task sets are written \$name "
+                                         r"\(write \$ablation\); known sets: \['\$ablation'\]"):
+        expand_task_sets(["@ablation"], sets, where="evals.x.tasks")
+    raw = yaml.safe_load(PARAMS.read_text())
+    text = PARAMS.read_text()
+    assert '"@' not in text and "tasks: $" not in text, "params.yaml spells a task set otherwise than [$name]"
+    assert set(raw["task_sets"]).isdisjoint(builtin_task_sets())

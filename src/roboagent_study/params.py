@@ -79,27 +79,50 @@ def load_params(path: str | os.PathLike | None = None, scale: str | None = None)
     return params
 
 
-def expand_task_sets(value: Any, task_sets: dict[str, Any] | None) -> Any:
-    """``value`` with ``$name`` references to ``params["task_sets"]`` replaced by their lists.
+#: How a task list names a set of tasks: ``[$ablation, $L3, cap_jar]``, the one spelling everywhere.
+TASK_SET_MARK = "$"
 
-    A string ``"$name"`` becomes the list; a list has each ``"$name"`` entry spliced in place;
-    anything else is returned as it is. An unknown name raises a ValueError listing the sets.
+
+def expand_task_sets(value: Any, task_sets: dict[str, Any] | None, builtin: dict[str, Any] | None = None,
+                     where: str = "tasks") -> Any:
+    """``value``, a list of task names and ``$name`` references, with each reference replaced by
+    the set's tasks in place (a task named twice is kept at its first place).
+
+    Names come from ``task_sets`` (params.yaml's) and ``builtin`` (the registry's, where the
+    caller knows the registry: ``sim.task_sets.builtin_task_sets``); a name in both is refused as
+    ambiguous. A reference is a list entry: a bare string ``"$name"``, the old ``@name`` and an
+    unknown name raise a ValueError naming the value and the known names (``where`` says which
+    setting it is). A plain task name, None or anything else not a list is returned as it is.
     """
-    sets = dict(task_sets or {})
-
-    def lookup(name: str) -> list:
-        if name[1:] not in sets:
-            raise ValueError(f"unknown task set {name!r}; task_sets in params.yaml: {sorted(sets)}")
-        return list(sets[name[1:]])
-
-    if isinstance(value, str) and value.startswith("$"):
-        return lookup(value)
-    if isinstance(value, (list, tuple)):
-        out: list = []
-        for v in value:
-            out += lookup(v) if isinstance(v, str) and v.startswith("$") else [v]
-        return out
-    return value
+    user, builtin = dict(task_sets or {}), dict(builtin or {})
+    both = sorted(set(user) & set(builtin))
+    if both:
+        raise ValueError(f"task_sets {both} in params.yaml reuse the name of a built-in set; rename them "
+                         f"(built-in: {sorted(builtin)})")
+    sets = {**user, **builtin}
+    known = sorted(TASK_SET_MARK + n for n in sets)
+    if isinstance(value, str):
+        if value[:1] in (TASK_SET_MARK, "@"):
+            raise ValueError(f"{where}: {value!r} is a string; a task set is an entry of a task list: "
+                             f"write [{TASK_SET_MARK}{value[1:]}]")
+        return value
+    if not isinstance(value, (list, tuple)):
+        return value
+    out: list = []
+    for entry in value:
+        if isinstance(entry, str) and entry.startswith("@"):
+            raise ValueError(f"{where}: {entry!r}: task sets are written {TASK_SET_MARK}name "
+                             f"(write {TASK_SET_MARK}{entry[1:]}); known sets: {known}")
+        if isinstance(entry, str) and entry.startswith(TASK_SET_MARK):
+            name = entry[len(TASK_SET_MARK):]
+            if name not in sets:
+                note = "" if builtin else " (the registry's sets, e.g. $L3, are not known here: training reads " \
+                                          "params.yaml's task_sets only)"
+                raise ValueError(f"unknown task set {entry!r} in {where}; known sets: {known}{note}")
+            out += list(sets[name])
+        else:
+            out.append(entry)
+    return list(dict.fromkeys(out))
 
 
 def section_over(params: dict[str, Any], base: str, dotted: str | None) -> dict[str, Any]:

@@ -6,7 +6,8 @@ from pathlib import Path
 import pytest
 
 from roboagent_study.params import expand_task_sets, load_params
-from roboagent_study.sim.tasks import TASKS
+from roboagent_study.sim.task_sets import builtin_task_sets
+from roboagent_study.sim.tasks import ACTIVITIES, TASKS
 from roboagent_study.training.train import config_from_params
 
 PARAMS_FILE = Path(__file__).resolve().parents[2] / "params.yaml"
@@ -51,7 +52,7 @@ def test_the_main_methods_are_evaluated_on_the_same_tasks(params):
 
 def test_main_l2_covers_half_the_training_tasks_and_every_skill():
     params = load_params(PARAMS_FILE, "default")
-    l2 = expand_task_sets(params["evals"]["mt_act"]["tasks_by_level"]["L2"], params["task_sets"])
+    l2 = expand_task_sets(params["evals"]["mt_act"]["tasks_by_level"]["L2"], params["task_sets"], builtin_task_sets())
     train = [t for t, spec in TASKS.items() if spec.split == "train"]
     assert set(l2) <= set(train) and len(set(l2)) >= len(train) / 2
     assert {TASKS[t].skill for t in l2} == {TASKS[t].skill for t in train}
@@ -73,3 +74,13 @@ def test_the_report_flags_no_comparison_of_the_study_as_unequal_by_design(params
     t = study.budget_table(params, pd.DataFrame(columns=["run"]))
     assert not t["unequal"].any() and "(none)" not in set(t["group"])
     assert set(study.compared_runs(params)["main"]) == {"mt_act", "mt_act_noaug", "vil", "cacti", "rt1", "bet"}
+
+
+def test_the_heat_soup_runs_train_on_the_activity_the_evals_name(params):
+    """heat_soup_multi lists its tasks (training knows params.yaml's task_sets only, not the
+    registry's $heat_soup): they are the activity's, and the single-task runs cover each once."""
+    rep = params["report"]["heat_soup"]
+    multi = config_from_params(params, params["evals"][rep["single_activity"]]["run"])["data"]["tasks"]
+    singles = [t for ev in rep["single_task"] for t in config_from_params(params, params["evals"][ev]["run"])["data"]["tasks"]]
+    assert multi == list(ACTIVITIES["heat_soup"]) == singles
+    assert params["evals"]["heat_soup_multi"]["tasks"] == ["$heat_soup"]

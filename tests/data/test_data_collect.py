@@ -70,6 +70,15 @@ def test_pick_and_place_weighting(tmp_path):
     assert 0.35 < pp / sum(per_task.values()) < 0.45
 
 
+def test_collect_tasks_name_the_registrys_sets_as_dollar_name():
+    from roboagent_study.sim.tasks import ACTIVITIES, TRAIN_TASKS
+
+    assert CollectConfig().tasks == list(TRAIN_TASKS) == CollectConfig(tasks="$train").tasks
+    assert CollectConfig(tasks=["$heat_soup", "cap_jar"]).tasks == [*ACTIVITIES["heat_soup"], "cap_jar"]
+    with pytest.raises(ValueError, match=r"unknown tasks \['train'\] in collect.tasks; .* or a set: .*'\$train'"):
+        CollectConfig(tasks=["train"])
+
+
 def test_bad_config_is_refused():
     with pytest.raises(ValueError, match="unknown tasks"):
         CollectConfig(tasks=["brew_coffee"])

@@ -87,16 +87,22 @@ def test_from_params_reads_the_evaluation_section(tmp_path):
         EvalConfig.from_params(p)
 
 
-def test_task_groups_expand_in_place():
-    from roboagent_study.evaluation.config import expand_task_groups
+def test_task_sets_expand_in_place():
+    from roboagent_study.evaluation.config import expand_tasks
     from roboagent_study.sim.tasks import ACTIVITIES
 
-    cfg = EvalConfig(levels=("L2", "L3"), tasks=("@heat_soup", "flap_open_oven", "@L3"))
+    cfg = EvalConfig(levels=("L2", "L3"), tasks=("$heat_soup", "flap_open_oven", "$L3"))
     assert cfg.tasks == (*ACTIVITIES["heat_soup"], *tasks_in_split("L3"))   # no repeats, order kept
-    every = expand_task_groups(["@activities"])
+    every = expand_tasks(["$activities"])
     assert len(every) == len(set(every)) and set(every) == {t for a in ACTIVITIES.values() for t in a}
-    with pytest.raises(ValueError, match=r"unknown task group '@soup'; valid groups: \['@activities'"):
-        EvalConfig(tasks=("@soup",))
+    assert expand_tasks(["$mine", "$L4"], task_sets={"mine": ["cap_jar"]}) == ("cap_jar", *tasks_in_split("L4"))
+    with pytest.raises(ValueError, match=r"unknown task set '\$soup' in tasks; known sets: \['\$L3', '\$L4', "
+                                         r"'\$activities', '\$baking_prep'"):
+        EvalConfig(tasks=("$soup",))
+    with pytest.raises(ValueError, match=r"tasks_by_level\[L2\]: '@L3': task sets are written \$name \(write \$L3\)"):
+        EvalConfig(levels=("L2",), tasks_by_level={"L2": ["@L3"]})
+    with pytest.raises(ValueError, match=r"task_sets \['heat_soup'\] in params.yaml reuse the name of a built-in set"):
+        expand_tasks(["cap_jar"], task_sets={"heat_soup": ["cap_jar"]})
 
 
 def test_evaluate_from_params_uses_the_eval_spec(tmp_path, capsys):
@@ -106,7 +112,7 @@ def test_evaluate_from_params_uses_the_eval_spec(tmp_path, capsys):
 
     p = tmp_path / "params.yaml"
     p.write_text("evaluation:\n  episodes: 3\n  levels: [L1]\n"
-                 "evals:\n  expert_l2: {method: expert, levels: [L2], tasks: ['@stow_bowl']}\n"
+                 "evals:\n  expert_l2: {method: expert, levels: [L2], tasks: [$stow_bowl]}\n"
                  "  broken: {levels: [L1]}\n")
     parser = argparse.ArgumentParser()
     add_evaluate_arguments(parser)

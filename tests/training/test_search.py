@@ -165,7 +165,7 @@ def test_search_config_takes_the_run_and_the_search_overrides(tmp_path):
     assert grid == PAPER_GRIDS["rt1"]
     assert config["trainer"]["max_steps"] == 1 and config["trainer"]["lr"] == 1e-4
     assert config["policy"]["params"]["n_layers"] == 1 and config["policy"]["params"]["n_bins"] == 16
-    params["searches"]["rt1"]["data"] = {"tasks": "$few"}
+    params["searches"]["rt1"]["data"] = {"tasks": ["$few"]}
     assert search_config_from_params(params, "rt1")[0]["data"]["tasks"] == ["a", "b"]
     with pytest.raises(ValueError, match="unknown search 'bet'; searches in params.yaml: \\['rt1', 'vil'\\]"):
         search_config_from_params(params, "bet")

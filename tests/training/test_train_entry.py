@@ -85,16 +85,17 @@ def test_config_from_params_finds_runs_task_sets_and_init(tiny_params):
     params = {
         "policies": {"mt_act": tiny_params}, "trainer": {"lr": 1e-4}, "training_data": {"kind": "roboset"},
         "task_sets": {"pair": ["a", "b"]},
-        "runs": {"sub": {"policy": "mt_act", "data": {"tasks": "$pair"}},
-                 "more": {"policy": "mt_act", "data": {"tasks": ["$pair", "c"]}}},
+        "runs": {"sub": {"policy": "mt_act", "data": {"tasks": ["$pair"]}},
+                 "more": {"policy": "mt_act", "data": {"tasks": ["$pair", "c", "a"]}}},
         "finetune_runs": {"tuned": {"policy": "mt_act", "init_from": "sub", "trainer": {"lr": 1e-5}}},
     }
     assert config_from_params(params, "sub")["data"]["tasks"] == ["a", "b"]
     assert config_from_params(params, "more")["data"]["tasks"] == ["a", "b", "c"]
     tuned = config_from_params(params, "tuned")
     assert tuned["policy"]["init_from"] == "runs/sub" and tuned["trainer"]["lr"] == 1e-5
-    params["runs"]["sub"]["data"]["tasks"] = "$nope"
-    with pytest.raises(ValueError, match=r"unknown task set '\$nope'; task_sets in params.yaml: \['pair'\]"):
+    params["runs"]["sub"]["data"]["tasks"] = ["$nope"]
+    with pytest.raises(ValueError, match=r"unknown task set '\$nope' in runs.sub.data.tasks; known sets: \['\$pair'\] "
+                                         r"\(the registry's sets, e.g. \$L3, are not known here"):
         config_from_params(params, "sub")
     with pytest.raises(ValueError, match=r"unknown run 'x'; runs in params.yaml: \['more', 'sub', 'tuned'\]"):
         config_from_params(params, "x")

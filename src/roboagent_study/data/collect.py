@@ -36,7 +36,8 @@ class CollectConfig:
     """What ``collect`` generates.
 
     out: root folder of the dataset (``activity/Task_Name/scene_k/*.h5`` below it).
-    tasks: task names, or ["train"] for every training task (the 38).
+    tasks: task names and the registry's ``$name`` sets (``sim.task_sets``), e.g. ``["$train"]`` for
+        every training task (the 38).
     demos_per_task: successful demonstrations per task (Pick / Place tasks get
         ``PICK_PLACE_WEIGHT`` times as many), spread evenly over ``scenes``.
     scenes: training scene indices (1..10) demonstrations are recorded in.
@@ -48,7 +49,7 @@ class CollectConfig:
     """
 
     out: str = "data/roboset_sim"
-    tasks: list = field(default_factory=lambda: ["train"])
+    tasks: list = field(default_factory=lambda: ["$train"])
     demos_per_task: int = 20
     scenes: list = field(default_factory=lambda: list(range(1, 11)))
     image_size: tuple = (72, 128)
@@ -58,14 +59,17 @@ class CollectConfig:
     max_attempts: int = 3
 
     def __post_init__(self):
+        from ..params import expand_task_sets
         from ..sim.scenes import TRAIN_SCENES
-        from ..sim.tasks import TASKS, TRAIN_TASKS
+        from ..sim.task_sets import builtin_task_sets
+        from ..sim.tasks import TASKS
 
-        if self.tasks == ["train"] or self.tasks == "train":
-            self.tasks = list(TRAIN_TASKS)
+        tasks = [self.tasks] if isinstance(self.tasks, str) else list(self.tasks)
+        self.tasks = expand_task_sets(tasks, None, builtin_task_sets(), where="collect.tasks")
         unknown = [t for t in self.tasks if t not in TASKS]
         if unknown:
-            raise ValueError(f"unknown tasks {unknown}; valid: {sorted(TASKS)}")
+            raise ValueError(f"unknown tasks {unknown} in collect.tasks; valid: {sorted(TASKS)} or a set: "
+                             f"{sorted('$' + s for s in builtin_task_sets())}")
         held_out = [t for t in self.tasks if TASKS[t].split == "L4"]
         if held_out:
             raise ValueError(f"tasks {held_out} belong to the unseen L4 kitchen and are never in training data")

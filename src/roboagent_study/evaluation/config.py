@@ -15,7 +15,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ..params import expand_task_sets
 from ..sim.levels import check_level
+from ..sim.task_sets import builtin_task_sets
 from ..sim.tasks import ACTIVITIES, TASKS, get_task, tasks_in_split
 
 #: Robustness conditions (paper, "Robustness analysis"): blocked camera views, active perturbation.
@@ -48,11 +50,12 @@ class EvalConfig:
     episodes: episodes per task and level: an int for every level, or ``{level: int}``.
     tasks: task names to evaluate (None: every task of each level, per ``level_tasks``). A named
         task is evaluated at each requested level where the registry allows it; a task allowed at
-        none of them is an error. Groups expand in place (see ``expand_task_groups``):
-        ``@activities`` (every task of the 6 activities), ``@<activity>`` (e.g. ``@heat_soup``),
-        ``@train`` / ``@L3`` / ``@L4`` (a split's tasks).
-    tasks_by_level: ``{level: task names}`` replacing ``tasks`` at those levels (groups expand
-        the same way), e.g. ``{L2: ["@activities"]}`` to run L2 on the activities' tasks only.
+        none of them is an error. The registry's task sets expand in place (``expand_tasks``):
+        ``$activities`` (every task of the 6 activities), ``$<activity>`` (e.g. ``$heat_soup``),
+        ``$train`` / ``$L3`` / ``$L4`` (a split's tasks); params.yaml's ``task_sets`` are expanded
+        before, by ``evaluate --from-params``.
+    tasks_by_level: ``{level: task names}`` replacing ``tasks`` at those levels (sets expand
+        the same way), e.g. ``{L2: [$activities]}`` to run L2 on the activities' tasks only.
     activities: activity names to evaluate as whole activities (``"all"`` for every one; empty:
         none). They run at the levels in ``ACTIVITY_LEVELS`` only (their tasks are training tasks).
     activity_episodes: episodes per activity and level (None: same as ``episodes``).
@@ -91,14 +94,14 @@ class EvalConfig:
     def __post_init__(self) -> None:
         self.levels = _as_tuple(self.levels, "levels")
         self.conditions = _as_tuple(self.conditions, "conditions")
-        self.tasks = None if self.tasks is None else expand_task_groups(_as_tuple(self.tasks, "tasks"))
+        self.tasks = None if self.tasks is None else expand_tasks(_as_tuple(self.tasks, "tasks"), "tasks")
         if self.tasks_by_level is not None:
             if not isinstance(self.tasks_by_level, Mapping):
                 raise ValueError(f"tasks_by_level must map levels to task lists, got {self.tasks_by_level!r}")
             bad = sorted(set(self.tasks_by_level) - set(EVAL_LEVELS))
             if bad:  # (levels not evaluated this time are allowed: one spec serves every scale)
                 raise ValueError(f"tasks_by_level names unknown level(s) {bad}; valid levels: {list(EVAL_LEVELS)}")
-            self.tasks_by_level = {str(lv): expand_task_groups(_as_tuple(names, f"tasks_by_level[{lv}]"))
+            self.tasks_by_level = {str(lv): expand_tasks(_as_tuple(names, f"tasks_by_level[{lv}]"), f"tasks_by_level[{lv}]")
                                    for lv, names in self.tasks_by_level.items()}
             for lv, names in self.tasks_by_level.items():
                 bad = [t for t in names if t not in TASKS]
@@ -219,30 +222,11 @@ def _allowed(task: str, level: str) -> bool:
     return True
 
 
-#: Task groups usable in ``EvalConfig.tasks``: name -> tasks (``@`` + the name).
-TASK_SPLITS = ("train", "L3", "L4")
-
-
-def expand_task_groups(names: Sequence[str]) -> tuple[str, ...]:
-    """Task names with groups expanded, first occurrence kept: ``@activities`` = every task of
-    the activities (in activity order), ``@<activity>`` = that activity's tasks, ``@train`` /
-    ``@L3`` / ``@L4`` = a split's tasks. Unknown groups raise a ValueError listing the valid ones."""
-    out: list[str] = []
-    for name in names:
-        if not isinstance(name, str) or not name.startswith("@"):
-            out.append(name)
-            continue
-        group = name[1:]
-        if group == "activities":
-            out += [t for a in ACTIVITIES.values() for t in a]
-        elif group in ACTIVITIES:
-            out += list(ACTIVITIES[group])
-        elif group in TASK_SPLITS:
-            out += tasks_in_split(group)
-        else:
-            valid = ["@activities"] + [f"@{a}" for a in ACTIVITIES] + [f"@{s}" for s in TASK_SPLITS]
-            raise ValueError(f"unknown task group {name!r}; valid groups: {valid}")
-    return tuple(dict.fromkeys(out))
+def expand_tasks(names: Sequence[str], where: str = "tasks",
+                 task_sets: Mapping[str, Sequence[str]] | None = None) -> tuple[str, ...]:
+    """Task names with every ``$name`` set expanded in place, first occurrence kept: the
+    registry's sets (``sim.task_sets``) and ``task_sets`` (params.yaml's, where given)."""
+    return tuple(expand_task_sets(list(names), dict(task_sets or {}), builtin_task_sets(), where))
 
 
 def _as_tuple(value: Sequence[str] | str, what: str) -> tuple[str, ...]:
@@ -254,5 +238,5 @@ def _as_tuple(value: Sequence[str] | str, what: str) -> tuple[str, ...]:
         raise ValueError(f"{what} must be a name or a list of names, got {value!r}") from None
 
 
-__all__ = ["ACTIVITY_LEVELS", "CONDITIONS", "DEFAULT_EPISODES", "EVAL_LEVELS", "EvalConfig", "expand_task_groups",
+__all__ = ["ACTIVITY_LEVELS", "CONDITIONS", "DEFAULT_EPISODES", "EVAL_LEVELS", "EvalConfig", "expand_tasks",
            "level_tasks"]

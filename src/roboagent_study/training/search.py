@@ -153,7 +153,7 @@ def search_config_from_params(
 
     ``searches.<name>``: ``run`` (a run of ``runs``, default ``name``) whose config is the base;
     ``params`` / ``trainer`` / ``data`` merged over that run's sections (a short fixed budget,
-    a task subset: ``data.tasks`` may name a ``task_sets`` entry); ``grid``: ``paper`` (the
+    a task subset: ``data.tasks`` may name ``task_sets`` entries, ``[$name]``); ``grid``: ``paper`` (the
     paper's grid for the run's policy, ``PAPER_GRIDS``) or a mapping of dotted keys to values.
     """
     from roboagent_study.params import deep_merge, expand_task_sets
@@ -169,7 +169,7 @@ def search_config_from_params(
     config["trainer"] = deep_merge(config["trainer"], spec.get("trainer") or {})
     data = deep_merge(config["data"], spec.get("data") or {})
     if data.get("tasks") is not None:
-        data["tasks"] = expand_task_sets(data["tasks"], params.get("task_sets"))
+        data["tasks"] = expand_task_sets(data["tasks"], params.get("task_sets"), where=f"searches.{name}.data.tasks")
     config["data"] = data
     grid = spec.get("grid", "paper")
     if grid == "paper":

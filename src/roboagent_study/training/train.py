@@ -126,8 +126,8 @@ RUNS_ROOT = Path("runs")
 def config_from_params(params: Mapping[str, Any], run: str) -> dict[str, Any]:
     """The training config of run ``run`` of ``params.yaml``: ``runs.<run>`` (or
     ``plasticity_runs.<run>`` / ``finetune_runs.<run>``) names a policy of ``policies`` and may override its params, the
-    ``trainer`` and the ``training_data`` sections; ``data.tasks`` may name a ``task_sets`` entry
-    (``$name``); ``init_from: <run>`` starts from ``runs/<run>``'s best checkpoint."""
+    ``trainer`` and the ``training_data`` sections; ``data.tasks`` may name ``task_sets`` entries
+    (``[$name, ...]``); ``init_from: <run>`` starts from ``runs/<run>``'s best checkpoint."""
     from roboagent_study.params import deep_merge, expand_task_sets
 
     runs = {}
@@ -142,7 +142,7 @@ def config_from_params(params: Mapping[str, Any], run: str) -> dict[str, Any]:
         raise ValueError(f"run {run!r} names policy {policy!r}, not in params.yaml's policies {sorted(policies)}")
     data = deep_merge(dict(params.get("training_data") or {}), spec.get("data") or {})
     if data.get("tasks") is not None:
-        data["tasks"] = expand_task_sets(data["tasks"], params.get("task_sets"))
+        data["tasks"] = expand_task_sets(data["tasks"], params.get("task_sets"), where=f"runs.{run}.data.tasks")
     trainer = deep_merge(dict(params.get("trainer") or {}), spec.get("trainer") or {})
     if spec.get("budget") is not None:
         trainer = apply_budget(trainer, run, spec, params.get("budgets"))
