@@ -32,7 +32,7 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--section", default=None, metavar="DOTTED",
                    help="a params section merged over `collect` (e.g. plasticity.collect)")
     p.add_argument("--out", default=None, help="dataset root folder")
-    p.add_argument("--tasks", nargs="*", default=None, metavar="TASK", help="tasks, or 'train'")
+    p.add_argument("--tasks", nargs="*", default=None, metavar="TASK", help="tasks and sets, e.g. '$train' (quoted: the shell expands $)")
     p.add_argument("--demos-per-task", type=int, default=None)
     p.add_argument("--scenes", nargs="*", type=int, default=None)
     p.add_argument("--workers", type=int, default=None, help="processes (0 = all cores)")
