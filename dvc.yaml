@@ -111,10 +111,30 @@ stages:
       - results/dataset:
           cache: false
 
-  augment:
-    cmd: roboagent-study notebook 02_augmentation
+  augment:                      # the augmented copies of the demonstrations (training data)
+    cmd: >-
+      roboagent-study augment data/roboset_sim data/augmented --params params.yaml --no-progress
     deps:
       - data/roboset_sim
+      - src/roboagent_study/__init__.py
+      - src/roboagent_study/constants.py
+      - src/roboagent_study/params.py
+      - src/roboagent_study/sim
+      - src/roboagent_study/data
+      - src/roboagent_study/augment
+    params:
+      - scale
+      - augment
+      - profiles.smoke.augment
+      - profiles.paper.augment
+    outs:
+      - data/augmented:
+          persist: true       # an interrupted run resumes (the folder records its settings and runs)
+
+  augmentation_report:          # mask quality, the augmentation figure, the augment stage's throughput
+    cmd: roboagent-study notebook 02_augmentation
+    deps:
+      - data/augmented        # its files and augment_log.json (the augment stage's runs)
       - notebooks/02_augmentation.py
       - src/roboagent_study/__init__.py
       - src/roboagent_study/constants.py
@@ -126,14 +146,16 @@ stages:
       - src/roboagent_study/augment
       - src/roboagent_study/analysis/__init__.py
       - src/roboagent_study/analysis/augmentation_figs.py
+      - src/roboagent_study/analysis/dataset_figs.py
     params:
       - scale
+      - collect.image_size
+      - profiles.smoke.collect
+      - profiles.paper.collect
       - augment
       - profiles.smoke.augment
       - profiles.paper.augment
     outs:
-      - data/augmented:
-          persist: true       # an interrupted run resumes (the folder records its settings)
       - build/notebooks/02_augmentation.ipynb
       - results/augmentation/augmentation.png:
           cache: false
@@ -145,7 +167,7 @@ stages:
           cache: false
       - results/augmentation/rows.json:
           cache: false
-      - results/augmentation/details.json:   # per camera, per task, the run's record, the config
+      - results/augmentation/details.json:   # per camera, per task, the augment stage's record, the config
           cache: false
       - results/augmentation/gallery.npz
     metrics:                    # the headline numbers only (scalars); the rest in details.json

@@ -16,12 +16,13 @@ params_file = "params.yaml"   # the study's params; its `augment` section (at `s
 scale = None                  # None: params.yaml's own scale
 
 # %%
+from pathlib import Path
+
 from roboagent_study.params import load_params
 
 params = load_params(params_file, scale)
 section = dict(params["augment"])
-data_dir = params["collect"]["out"]       # the demonstrations to augment
-out_dir = section.pop("out")              # where the augmented copies go
+out_dir = Path(section.pop("out"))        # the augment stage's data set: read here, never written
 results_dir = section.pop("results")
 # measurement against the simulator's segmentation (recorded here; never an augmenter input)
 measure = section.pop("measure")
@@ -34,25 +35,36 @@ gallery_cameras = measure["gallery_cameras"]
 # # Semantic augmentation (paper: "Data Augmentation", appendix "Details on Semantic Augmentations")
 # Robot masks from forward kinematics and the camera calibration, the interaction object from a
 # segmenter prompted at the end-effector, background regions that overlap neither, repainted from
-# text prompts and kept consistent through each trajectory.
+# text prompts and kept consistent through each trajectory. The `augment` stage
+# (`roboagent-study augment`) wrote the augmented data set; this notebook measures the masks on
+# freshly recorded demonstrations, reads the stage's log and draws the figures.
 
 # %%
 import json
-from pathlib import Path
+import math
+
+from IPython.display import Image, Markdown, display
 
 from roboagent_study.analysis.augmentation_figs import fig_augmentation, fig_mask_quality
+from roboagent_study.analysis.dataset_figs import save_figure
 from roboagent_study.augment.config import AugmentConfig
 from roboagent_study.augment.gallery import make_gallery, save_gallery
 from roboagent_study.augment.measure import record_episode
 from roboagent_study.augment.metrics import jsonable, measure_trial, split_headline, summarise, summarise_by
 from roboagent_study.augment.pipeline import make_backends
-from roboagent_study.augment.runner import augment_dataset, throughput
-from roboagent_study.data.roboset import iter_trials, write_trials
+from roboagent_study.augment.runner import LOG_FILE, throughput
+from roboagent_study.data.roboset import iter_trials
 
 results = Path(results_dir)
 results.mkdir(parents=True, exist_ok=True)
 cfg = AugmentConfig.from_dict(section)  # validated before any work starts
 backends = make_backends(cfg)
+
+
+def num(value, spec=".2f"):
+    """A measured number for the text; "n/a" where nothing was measurable (NaN / None)."""
+    return "n/a" if value is None or (isinstance(value, float) and math.isnan(value)) else format(value, spec)
+
 
 # %% [markdown]
 # ## Mask quality, robot preservation, temporal consistency (measured on recorded demonstrations)
@@ -72,32 +84,58 @@ per_task = summarise_by(rows, "task")
 print(json.dumps(jsonable(measured), indent=1))
 
 # %% [markdown]
-# ## Augmenting a dataset (parallel, resumable): throughput
+# ## The augmented data set: what the augment stage wrote, and how fast
 
 # %%
-source = Path(data_dir) if data_dir else None
-if source is None or not source.exists():
-    source = Path(out_dir) / "_source"
-    for (task, s), trial in recorded.items():
-        write_trials(source / task / f"{task}_seed{s}.h5", [trial], {"task_name": task})
-run = augment_dataset(source, out_dir, cfg)
-print(run.to_dict())
-# throughput over every run that wrote into out_dir (a resumed run counts its earlier segments)
-speed = throughput(out_dir)
-copies = [p for p in Path(out_dir).rglob("*.h5")]
+log_path = out_dir / LOG_FILE
+if not log_path.is_file():
+    raise FileNotFoundError(f"{log_path} is missing: the augment stage (dvc repro augment) writes the data set "
+                            f"and its log before this notebook runs")
+log = json.loads(log_path.read_text())
+speed = throughput(out_dir)   # every logged run: a resumed run counts its earlier segments
+# the stage's record: its runs into out_dir added up (read by the report's stage-time table)
+dataset_run = {"runs": len(log), "written": sum(r["written"] for r in log), "frames": speed["frames"],
+               "seconds": speed["seconds"], "frames_per_s": speed["frames_per_s"]}
+copies = sorted(out_dir.rglob("*.h5"))
 frames_now = sum(t.num_steps for p in copies for t in iter_trials(p, load_images=False, load_depth=False))
 minutes = frames_now / speed["frames_per_s"] / 60 if speed["frames_per_s"] else 0.0
-print(f"{frames_now} augmented frames in {len(copies)} files; {speed['frames_per_s']:.1f} frames/s measured "
-      f"-> {minutes:.1f} min to write them on this machine")
+display(Markdown(
+    f"The augment stage wrote **{len(copies)} augmented files** ({frames_now} frames, {cfg.n} copies of "
+    f"{cfg.fraction:.0%} of the demonstration files, modes {', '.join(cfg.modes)}) in {len(log)} logged run(s): "
+    f"{num(speed['frames_per_s'], '.1f')} augmented frames per second, so "
+    f"**{num(minutes, '.1f')} min** to write them on this machine (segmenter `{cfg.segmenter}`, inpainter "
+    f"`{cfg.inpainter}`). The paper augments offline with SegmentAnything and a diffusion inpainter and "
+    f"states no augmentation time."))
 
 # %%
 (results / "rows.json").write_text(json.dumps(jsonable(rows), indent=1))
-metrics = {**measured, "per_task": per_task, "dataset_run": run.to_dict(), "dataset_throughput": speed,
+metrics = {**measured, "per_task": per_task, "dataset_run": dataset_run, "dataset_throughput": speed,
            "dataset_frames_per_s": speed["frames_per_s"], "dataset_frames": frames_now,
            "dataset_files": len(copies), "dataset_minutes": round(minutes, 2), "config": cfg.to_dict()}
 headline, details = split_headline(metrics)   # DVC shows metrics.json: its scalars only
 (results / "metrics.json").write_text(json.dumps(jsonable(headline), indent=1))
 (results / "details.json").write_text(json.dumps(jsonable(details), indent=1))
+
+# %% [markdown]
+# ## How good the masks are
+
+# %%
+cams = measured["robot_mask_iou_per_camera"]
+per_cam = ", ".join(f"{c} {num(v)}" for c, v in cams.items())
+obj_cams = ", ".join(f"{c} {num(v)}" for c, v in measured["object_mask_iou_per_camera"].items())
+display(Markdown(
+    f"**Mask quality against the simulator's segmentation** ({len(recorded)} demonstrations recorded for this "
+    f"measurement: {len(measure_tasks)} task(s) x {len(measure_seeds)} seed(s); the segmentation only scores "
+    f"the masks, the augmenter never sees it). The robot mask from forward kinematics reaches a mean IoU of "
+    f"**{num(measured['robot_mask_iou'])}** ({per_cam}); the interaction-object mask from the `{cfg.segmenter}` "
+    f"segmenter prompted at the end-effector **{num(measured['object_mask_iou'])}** ({obj_cams}). In the "
+    f"augmented copies {num(measured['robot_preservation'], '.1%')} of the robot's pixels are left unchanged, "
+    f"and on the fixed cameras the painted region overlaps itself from one frame to the next with IoU "
+    f"{num(measured['temporal_mask_iou'])} (colour change {num(measured['temporal_color_change'], '.1f')} "
+    f"against {num(measured['temporal_color_change_original'], '.1f')} in the original images). The paper "
+    f"shows its SegmentAnything masks as pictures only and reports no mask quality."))
+save_figure(fig_mask_quality(rows["masks"]), results / "mask_quality")
+display(Image(filename=str(results / "mask_quality.png")))
 
 # %% [markdown]
 # ## The augmentation figure: (a) the scene around the robot changing, (b) the interaction object
@@ -108,9 +146,12 @@ g_trial = recorded.get((gallery_task, measure_seeds[0])) or record_episode(galle
 gallery = make_gallery(g_trial, cfg, backends, f"{gallery_task}/gallery", gallery_frame,
                        cameras=tuple(gallery_cameras))
 save_gallery(results / "gallery.npz", gallery)
-fig = fig_augmentation(gallery)
-fig.savefig(results / "augmentation.png", dpi=200)
-fig.savefig(results / "augmentation.pdf")
-fig = fig_mask_quality(rows["masks"])
-fig.savefig(results / "mask_quality.png", dpi=200)
-fig.savefig(results / "mask_quality.pdf")
+display(Markdown(
+    f"**The paper's Fig. \"Illustration of the data augmentations\"**: (a) the scene around the robot and the "
+    f"interaction object changing, (b) the interaction object alone changing. Here frame {gallery['frame']} of "
+    f"`{gallery_task}` (seed {measure_seeds[0]}), cameras {', '.join(gallery['cameras'])}: "
+    f"{len(gallery['background'])} background prompts (e.g. \"{gallery['background'][0][0]}\") and "
+    f"{len(gallery['object'])} object prompts (e.g. \"{gallery['object'][0][0]}\"), painted by the "
+    f"`{cfg.inpainter}` inpainter while the robot stays as recorded."))
+save_figure(fig_augmentation(gallery), results / "augmentation")
+display(Image(filename=str(results / "augmentation.png")))
