@@ -149,6 +149,8 @@ def test_runner_writes_marked_copies_resumes_and_skips_augmented(recorded, tmp_p
     other = AugmentConfig(n=2, workers=1, seed=7)                    # other settings: nothing is kept
     s4 = augment_dataset(src_root, src_root, other, progress=False)
     assert s4.written == outs and s4.skipped == 0
+    # the log describes the outputs there now: the repaint's run only (the stage's record, the report's time)
+    assert throughput(src_root) == {**throughput(src_root), "runs": 1, "frames": 12}
     assert augment_dataset(src_root, src_root, other, progress=False).written == []
     fewer = augment_dataset(src_root, src_root, AugmentConfig(n=1, workers=1, seed=7), progress=False)
     assert fewer.written == [] and not outs[1].exists() and outs[0].exists()   # copies beyond n go

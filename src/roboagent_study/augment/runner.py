@@ -226,6 +226,8 @@ def augment_dataset(in_root: str | os.PathLike, out_root: str | os.PathLike, cfg
         summary.seconds = time.perf_counter() - start
         return summary
     _write_settings(out_root, cfg)
+    if cfg.overwrite:  # every output is painted anew: the earlier runs' log no longer describes them
+        (out_root / LOG_FILE).unlink(missing_ok=True)
     workers = min(cfg.num_workers, len(jobs))
     bar = tqdm(total=len(jobs), desc="augment", unit="file", disable=not progress)
     pool = None
