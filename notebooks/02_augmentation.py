@@ -67,23 +67,6 @@ def num(value, spec=".2f"):
 
 
 # %% [markdown]
-# ## Mask quality, robot preservation, temporal consistency (measured on recorded demonstrations)
-
-# %%
-rows = {"masks": [], "copies": [], "timing": []}
-recorded = {}
-for task in measure_tasks:
-    for s in measure_seeds:
-        trial, truth = record_episode(task, s, image_hw=tuple(image_hw))
-        recorded[(task, s)] = trial
-        r = measure_trial(trial, truth, cfg, backends, f"{task}/seed{s}", task=task, seed=s)
-        for k in rows:
-            rows[k] += r[k]
-measured = summarise(rows)
-per_task = summarise_by(rows, "task")
-print(json.dumps(jsonable(measured), indent=1))
-
-# %% [markdown]
 # ## The augmented data set: what the augment stage wrote, and how fast
 
 # %%
@@ -99,13 +82,31 @@ dataset_run = {"runs": len(log), "written": sum(r["written"] for r in log), "fra
 copies = sorted(out_dir.rglob("*.h5"))
 frames_now = sum(t.num_steps for p in copies for t in iter_trials(p, load_images=False, load_depth=False))
 minutes = frames_now / speed["frames_per_s"] / 60 if speed["frames_per_s"] else 0.0
+copies_word = "copy" if cfg.n == 1 else "copies"
 display(Markdown(
-    f"The augment stage wrote **{len(copies)} augmented files** ({frames_now} frames, {cfg.n} copies of "
+    f"The augment stage wrote **{len(copies)} augmented files** ({frames_now} frames, {cfg.n} {copies_word} of "
     f"{cfg.fraction:.0%} of the demonstration files, modes {', '.join(cfg.modes)}) in {len(log)} logged run(s): "
     f"{num(speed['frames_per_s'], '.1f')} augmented frames per second, so "
     f"**{num(minutes, '.1f')} min** to write them on this machine (segmenter `{cfg.segmenter}`, inpainter "
     f"`{cfg.inpainter}`). The paper augments offline with SegmentAnything and a diffusion inpainter and "
     f"states no augmentation time."))
+
+# %% [markdown]
+# ## Mask quality, robot preservation, temporal consistency (measured on recorded demonstrations)
+
+# %%
+rows = {"masks": [], "copies": [], "timing": []}
+recorded = {}
+for task in measure_tasks:
+    for s in measure_seeds:
+        trial, truth = record_episode(task, s, image_hw=tuple(image_hw))
+        recorded[(task, s)] = trial
+        r = measure_trial(trial, truth, cfg, backends, f"{task}/seed{s}", task=task, seed=s)
+        for k in rows:
+            rows[k] += r[k]
+measured = summarise(rows)
+per_task = summarise_by(rows, "task")
+print(json.dumps(jsonable(measured), indent=1))
 
 # %%
 (results / "rows.json").write_text(json.dumps(jsonable(rows), indent=1))
@@ -124,11 +125,12 @@ cams = measured["robot_mask_iou_per_camera"]
 per_cam = ", ".join(f"{c} {num(v)}" for c, v in cams.items())
 obj_cams = ", ".join(f"{c} {num(v)}" for c, v in measured["object_mask_iou_per_camera"].items())
 display(Markdown(
-    f"**Mask quality against the simulator's segmentation** ({len(recorded)} demonstrations recorded for this "
+    f"**Mask quality against the simulator's segmentation** ({len(recorded)} demonstration(s) recorded for this "
     f"measurement: {len(measure_tasks)} task(s) x {len(measure_seeds)} seed(s); the segmentation only scores "
     f"the masks, the augmenter never sees it). The robot mask from forward kinematics reaches a mean IoU of "
     f"**{num(measured['robot_mask_iou'])}** ({per_cam}); the interaction-object mask from the `{cfg.segmenter}` "
-    f"segmenter prompted at the end-effector **{num(measured['object_mask_iou'])}** ({obj_cams}). In the "
+    f"segmenter prompted at the end-effector **{num(measured['object_mask_iou'])}** ({obj_cams}; n/a: the "
+    f"object is not in that camera's view). In the "
     f"augmented copies {num(measured['robot_preservation'], '.1%')} of the robot's pixels are left unchanged, "
     f"and on the fixed cameras the painted region overlaps itself from one frame to the next with IoU "
     f"{num(measured['temporal_mask_iou'])} (colour change {num(measured['temporal_color_change'], '.1f')} "

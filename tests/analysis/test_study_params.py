@@ -81,6 +81,7 @@ def test_the_heat_soup_runs_train_on_the_activity_the_evals_name(params):
     registry's $heat_soup): they are the activity's, and the single-task runs cover each once."""
     rep = params["report"]["heat_soup"]
     multi = config_from_params(params, params["evals"][rep["single_activity"]]["run"])["data"]["tasks"]
-    singles = [t for ev in rep["single_task"] for t in config_from_params(params, params["evals"][ev]["run"])["data"]["tasks"]]
+    singles = [t for ev in rep["single_task"]
+               for t in config_from_params(params, params["evals"][ev]["run"])["data"]["tasks"]]
     assert multi == list(ACTIVITIES["heat_soup"]) == singles
     assert params["evals"]["heat_soup_multi"]["tasks"] == ["$heat_soup"]

@@ -38,7 +38,8 @@ def add_evaluate_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--level", "--levels", dest="levels", nargs="+", default=None,
                         help="generalization level(s): L1 L2 L3 L4 (train for a sanity check)")
     parser.add_argument("--episodes", type=int, default=None, help="episodes per task and level")
-    parser.add_argument("--tasks", nargs="+", default=None, help="task names and sets, e.g. '$L3' (default: every task of each level)")
+    parser.add_argument("--tasks", nargs="+", default=None,
+                        help="task names and sets, e.g. '$L3' (default: every task of each level)")
     parser.add_argument("--activities", nargs="+", default=None,
                         help="whole activities to run (names, or 'all'); at L1 / L2 only")
     parser.add_argument("--activity-episodes", type=int, default=None, help="episodes per activity and level")

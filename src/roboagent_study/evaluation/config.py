@@ -101,7 +101,8 @@ class EvalConfig:
             bad = sorted(set(self.tasks_by_level) - set(EVAL_LEVELS))
             if bad:  # (levels not evaluated this time are allowed: one spec serves every scale)
                 raise ValueError(f"tasks_by_level names unknown level(s) {bad}; valid levels: {list(EVAL_LEVELS)}")
-            self.tasks_by_level = {str(lv): expand_tasks(_as_tuple(names, f"tasks_by_level[{lv}]"), f"tasks_by_level[{lv}]")
+            self.tasks_by_level = {str(lv): expand_tasks(_as_tuple(names, f"tasks_by_level[{lv}]"),
+                                                         f"tasks_by_level[{lv}]")
                                    for lv, names in self.tasks_by_level.items()}
             for lv, names in self.tasks_by_level.items():
                 bad = [t for t in names if t not in TASKS]
