@@ -408,10 +408,10 @@ profiles:
       heat_soup: {samples: null, epochs: 2000}
       plasticity: {samples: null, epochs: 2000}
     # Every run gets the paper's recipe: 2000 epochs (the budgets above), no time budget, the batch size
-    # and learning rate of the paper's tables. The trainer above is MT-ACT's table (lr 1e-5, batch 8): the
-    # runs that set their own learning rate, warm-up or batch get it back here, as the paper states no
-    # recipe of VIL's and CACTI's; RT-1's table (lr 1e-4, batch 64) for RT-1 and for BeT, which the paper
-    # searched over the same grid. A run not listed sets none of the three (tests/test_profiles.py checks).
+    # and learning rate of the paper's tables. The trainer above is MT-ACT's table (lr 1e-5, batch 8), also
+    # for VIL and CACTI, whose recipe the paper does not state; RT-1's table (lr 1e-4, batch 64) for RT-1 and
+    # for BeT, which the paper searched over the same grid. Only the runs that set their own learning rate,
+    # warm-up or batch are listed (tests/test_profiles.py checks every run's rate and batch at this scale).
     runs:
       vil: {trainer: &paper_act {lr: 1.0e-5, batch_size: 8, warmup_steps: 0}}
       cacti: {trainer: {<<: *paper_act}}
