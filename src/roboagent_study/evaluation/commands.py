@@ -88,6 +88,7 @@ def _apply_eval_spec(args: argparse.Namespace) -> dict:
     """Fill ``args`` from ``evals.<args.from_params>`` of the params file; returns the evaluation
     section (``evaluation`` with the eval's own options merged over it). Command-line options win."""
     from ..params import load_params
+    from .config import expand_tasks
 
     if not Path(args.params).is_file():
         raise FileNotFoundError(f"--from-params needs a params file; none at {args.params}")
@@ -106,19 +107,11 @@ def _apply_eval_spec(args: argparse.Namespace) -> dict:
     args.out = args.out or str(DEFAULT_OUT_ROOT / args.from_params)
     sets, name = params.get("task_sets"), f"evals.{args.from_params}"
     if "tasks" in spec:
-        spec["tasks"] = _expand(spec["tasks"], sets, f"{name}.tasks")
+        spec["tasks"] = expand_tasks(spec["tasks"], f"{name}.tasks", sets)
     if spec.get("tasks_by_level"):
-        spec["tasks_by_level"] = {lv: _expand(v, sets, f"{name}.tasks_by_level.{lv}")
+        spec["tasks_by_level"] = {lv: expand_tasks(v, f"{name}.tasks_by_level.{lv}", sets)
                                   for lv, v in spec["tasks_by_level"].items()}
     return {**dict(params.get("evaluation") or {}), **spec}
-
-
-def _expand(value, task_sets, where: str):
-    """An eval spec's task list with params.yaml's and the registry's ``$name`` sets expanded."""
-    from ..params import expand_task_sets
-    from ..sim.task_sets import builtin_task_sets
-
-    return expand_task_sets(value, task_sets, builtin_task_sets(), where)
 
 
 def _evaluate(args: argparse.Namespace) -> int:

@@ -223,11 +223,14 @@ def _allowed(task: str, level: str) -> bool:
     return True
 
 
-def expand_tasks(names: Sequence[str], where: str = "tasks",
-                 task_sets: Mapping[str, Sequence[str]] | None = None) -> tuple[str, ...]:
+def expand_tasks(names: Sequence[str] | str | None, where: str = "tasks",
+                 task_sets: Mapping[str, Sequence[str]] | None = None) -> tuple[str, ...] | None:
     """Task names with every ``$name`` set expanded in place, first occurrence kept: the
-    registry's sets (``sim.task_sets``) and ``task_sets`` (params.yaml's, where given)."""
-    return tuple(expand_task_sets(list(names), dict(task_sets or {}), builtin_task_sets(), where))
+    registry's sets (``sim.task_sets``) and ``task_sets`` (params.yaml's, where given). A single
+    task name is a list of one; ``where`` names the setting in errors (``params.expand_task_sets``)."""
+    out = expand_task_sets(names if names is None or isinstance(names, str) else list(names),
+                           dict(task_sets or {}), builtin_task_sets(), where)
+    return None if out is None else (out,) if isinstance(out, str) else tuple(out)
 
 
 def _as_tuple(value: Sequence[str] | str, what: str) -> tuple[str, ...]:
