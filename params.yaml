@@ -6,7 +6,7 @@ seed: 0
 
 collect:
   out: data/roboset_sim
-  tasks: [train]            # every training task (38); or a list of task names
+  tasks: [$train]           # every training task (38); or task names and sets (see task_sets)
   demos_per_task: 24        # Pick / Place tasks get 1.5x (about 40% of trajectories)
   scenes: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]
   image_size: [72, 128]     # RoboSet's 240x424 aspect; sides divisible by 8 train 4x faster
@@ -148,8 +148,10 @@ training_data:
   val_fraction: 0.1
   cache_dir: data/cache       # norm_stats.json + instruction embeddings, beside (not inside) the data
 
-# Named task lists that runs (`data.tasks: $name`) and evals (`tasks: [$name]`) refer to, so a
-# profile can change them in one place. Evals also know `@activities`, `@<activity>`, `@L3`, `@L4`.
+# Named task lists, so a profile can change them in one place. A task list names a set by `$name`
+# among its entries, e.g. `data: {tasks: [$ablation]}` of a run, `tasks: [$ablation, $L3]` of an eval.
+# Evals and collect also know the registry's sets (sim/task_sets.py): `$activities`, `$<activity>`
+# (e.g. `$heat_soup`), `$train`, `$L3`, `$L4`; a set here may not reuse their names.
 task_sets:
   ablation: [pick_butter_drawer, place_butter_table, slide_open_drawer, slide_close_drawer,
              flap_open_oven, flap_close_oven, uncap_jar, cap_jar]   # 8 tasks, 7 skills
@@ -159,7 +161,6 @@ task_sets:
             flap_close_oven, uncap_jar, cap_jar, plunge_toaster, wipe_counter_r2l, slide_in_bowl, slide_out_bowl,
             pick_bowl_table, pick_lid_table, pick_teabag_jar, pick_towel_oven, place_bowl_drawer, place_lid_table,
             place_teabag_mug]
-  heat_soup: [flap_open_oven, pick_bowl_table, slide_in_bowl, flap_close_oven]
 
 # The training budget of each comparison group (training/train.py apply_budget): every run naming
 # a budget stops by it alone (a run cannot set max_steps / time_budget_min besides), so a group's
@@ -191,23 +192,28 @@ runs:
   # ablations, on the 8 ablation tasks at one short budget (abl_base: chunk 20, FiLM, 2 copies). A short
   # run needs a faster start: lr 3e-4 with 50 warm-up steps reached validation loss 0.316 against
   # 0.373 for the long runs' 1e-4 / 200.
-  abl_base: {policy: mt_act, budget: ablation, data: {tasks: $ablation}, trainer: {lr: 3.0e-4, warmup_steps: 50}}
-  abl_film_off: {policy: mt_act, budget: ablation, params: {film: false}, data: {tasks: $ablation}, trainer: {lr: 3.0e-4, warmup_steps: 50}}
-  abl_chunk10: {policy: mt_act, budget: ablation, params: {chunk_size: 10}, data: {tasks: $ablation}, trainer: {lr: 3.0e-4, warmup_steps: 50}}
-  abl_chunk40: {policy: mt_act, budget: ablation, params: {chunk_size: 40}, data: {tasks: $ablation}, trainer: {lr: 3.0e-4, warmup_steps: 50}}
-  abl_aug0: {policy: mt_act, budget: ablation, data: {tasks: $ablation, augmented_copies: 0}, trainer: {lr: 3.0e-4, warmup_steps: 50}}
-  abl_aug1: {policy: mt_act, budget: ablation, data: {tasks: $ablation, augmented_copies: 1}, trainer: {lr: 3.0e-4, warmup_steps: 50}}
+  abl_base: &abl {policy: mt_act, budget: ablation, data: &abl_data {tasks: [$ablation]},
+                  trainer: &abl_trainer {lr: 3.0e-4, warmup_steps: 50}}
+  # the other ablations: abl_base's recipe with one change each. Nested sections merge (`{<<: *abl_data}`)
+  # rather than alias: `dvc exp run -S` writes every run's values back, and a shared one would be overwritten
+  abl_film_off: {<<: *abl, params: {film: false}, data: {<<: *abl_data}, trainer: {<<: *abl_trainer}}
+  abl_chunk10: {<<: *abl, params: {chunk_size: 10}, data: {<<: *abl_data}, trainer: {<<: *abl_trainer}}
+  abl_chunk40: {<<: *abl, params: {chunk_size: 40}, data: {<<: *abl_data}, trainer: {<<: *abl_trainer}}
+  abl_aug0: {<<: *abl, data: {<<: *abl_data, augmented_copies: 0}, trainer: {<<: *abl_trainer}}
+  abl_aug1: {<<: *abl, data: {<<: *abl_data, augmented_copies: 1}, trainer: {<<: *abl_trainer}}
   # Success against data size (beyond the paper; not in the default study, for its time budget): add
-  #   abl_frac25: {policy: mt_act, budget: ablation, data: {tasks: $ablation, augmented_copies: 0,
-  #                trajectory_fraction: 0.25}, trainer: {lr: 3.0e-4, warmup_steps: 50}}
-  # with an eval `abl_frac25: {run: abl_frac25, levels: [L1], tasks: $ablation, episodes: 5}` and
+  #   abl_frac25: {<<: *abl, data: {<<: *abl_data, augmented_copies: 0, trajectory_fraction: 0.25},
+  #                trainer: {<<: *abl_trainer}}
+  # with an eval `abl_frac25: {run: abl_frac25, levels: [L1], tasks: [$ablation], episodes: 5}` and
   # `report.data_size: {0.25: abl_frac25, 1.0: abl_aug0}`.
   # single vs multi-task on Heat Soup: one single-task ACT per task, one policy for the activity
   sta_flap_open_oven: {policy: single_task_act, budget: heat_soup, data: {tasks: [flap_open_oven]}}
   sta_pick_bowl_table: {policy: single_task_act, budget: heat_soup, data: {tasks: [pick_bowl_table]}}
   sta_slide_in_bowl: {policy: single_task_act, budget: heat_soup, data: {tasks: [slide_in_bowl]}}
   sta_flap_close_oven: {policy: single_task_act, budget: heat_soup, data: {tasks: [flap_close_oven]}}
-  heat_soup_multi: {policy: mt_act, budget: heat_soup, data: {tasks: $heat_soup}}
+  # (the Heat Soup activity's tasks, $heat_soup of the evals: training knows params.yaml's task_sets only)
+  heat_soup_multi: {policy: mt_act, budget: heat_soup,
+                    data: {tasks: [flap_open_oven, pick_bowl_table, slide_in_bowl, flap_close_oven]}}
 
 # Runs on the plasticity task's data (DVC stage train_plasticity@<run>).
 plasticity_runs:
@@ -238,9 +244,9 @@ plasticity:
 # machine's load) on the ablation tasks' demonstrations. The study's runs keep the paper's choice;
 # the report puts what the search chose beside it (results/search/<name>.json).
 searches:
-  rt1: {run: rt1, grid: paper, data: {dirs: [data/roboset_sim], tasks: $ablation},
+  rt1: {run: rt1, grid: paper, data: {dirs: [data/roboset_sim], tasks: [$ablation]},
         trainer: {max_steps: 40, time_budget_min: null, warmup_steps: 0}}
-  bet: {run: bet, grid: paper, data: {dirs: [data/roboset_sim], tasks: $ablation},
+  bet: {run: bet, grid: paper, data: {dirs: [data/roboset_sim], tasks: [$ablation]},
         trainer: {max_steps: 40, time_budget_min: null, warmup_steps: 0}}
 
 # Rollouts (evaluation/config.py: EvalConfig documents each field).
@@ -256,29 +262,31 @@ evaluation:
 # depend on the task, level and episode only), so the report pairs them. Main comparisons: L1 on
 # all 38 tasks, L2 on `l2_main` (19 tasks, all 12 skills; ~10 min more than the 8 ablation tasks).
 evals:
-  mt_act: {run: mt_act, tasks_by_level: {L2: [$l2_main]}}
-  mt_act_noaug: {run: mt_act_noaug, tasks_by_level: {L2: [$l2_main]}}
-  vil: {run: vil, tasks_by_level: {L2: [$l2_main]}}
-  cacti: {run: cacti, tasks_by_level: {L2: [$l2_main]}}
-  rt1: {run: rt1, tasks_by_level: {L2: [$l2_main]}}
-  bet: {run: bet, tasks_by_level: {L2: [$l2_main]}}
+  mt_act: {run: mt_act, tasks_by_level: &main_l2 {L2: [$l2_main]}}
+  mt_act_noaug: {run: mt_act_noaug, tasks_by_level: {<<: *main_l2}}
+  vil: {run: vil, tasks_by_level: {<<: *main_l2}}
+  cacti: {run: cacti, tasks_by_level: {<<: *main_l2}}
+  rt1: {run: rt1, tasks_by_level: {<<: *main_l2}}
+  bet: {run: bet, tasks_by_level: {<<: *main_l2}}
   # success against training time: the universal policy's weights after 4 and 10 of its 16 minutes
   mt_act_4min: {run: mt_act, checkpoint: snapshot_4min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
   mt_act_10min: {run: mt_act, checkpoint: snapshot_10min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
-  mt_act_robustness: {run: mt_act, levels: [L1], tasks: $heat_soup, episodes: 5,
+  mt_act_robustness: {run: mt_act, levels: [L1], tasks: [$heat_soup], episodes: 5,
                       conditions: [none, blocked_1, blocked_2, blocked_3, perturbed], videos_per_level: 1}
   mt_act_activities: {run: mt_act, levels: [L1], tasks: [], activities: all, episodes: 5, videos_per_level: 1}
-  abl_base: {run: abl_base, levels: [L1, L2, L3], tasks: [$ablation, "@L3"], episodes: 5, videos_per_level: 0}
-  abl_film_off: {run: abl_film_off, levels: [L1, L2, L3], tasks: [$ablation, "@L3"], episodes: 5, videos_per_level: 0}
-  abl_chunk10: {run: abl_chunk10, levels: [L1, L2, L3], tasks: [$ablation, "@L3"], episodes: 5, videos_per_level: 0}
-  abl_chunk40: {run: abl_chunk40, levels: [L1, L2, L3], tasks: [$ablation, "@L3"], episodes: 5, videos_per_level: 0}
-  abl_aug0: {run: abl_aug0, levels: [L1, L2, L3], tasks: [$ablation, "@L3"], episodes: 5, videos_per_level: 0}
-  abl_aug1: {run: abl_aug1, levels: [L1, L2, L3], tasks: [$ablation, "@L3"], episodes: 5, videos_per_level: 0}
+  # the ablations: the 8 ablation tasks at L1 / L2 and the held-out tasks at L3, 5 episodes each
+  abl_base: &abl_eval {run: abl_base, levels: [L1, L2, L3], tasks: [$ablation, $L3], episodes: 5,
+                       videos_per_level: 0}
+  abl_film_off: {<<: *abl_eval, run: abl_film_off}
+  abl_chunk10: {<<: *abl_eval, run: abl_chunk10}
+  abl_chunk40: {<<: *abl_eval, run: abl_chunk40}
+  abl_aug0: {<<: *abl_eval, run: abl_aug0}
+  abl_aug1: {<<: *abl_eval, run: abl_aug1}
   sta_flap_open_oven: {run: sta_flap_open_oven, levels: [L1], tasks: [flap_open_oven], videos_per_level: 0}
   sta_pick_bowl_table: {run: sta_pick_bowl_table, levels: [L1], tasks: [pick_bowl_table], videos_per_level: 0}
   sta_slide_in_bowl: {run: sta_slide_in_bowl, levels: [L1], tasks: [slide_in_bowl], videos_per_level: 0}
   sta_flap_close_oven: {run: sta_flap_close_oven, levels: [L1], tasks: [flap_close_oven], videos_per_level: 0}
-  heat_soup_multi: {run: heat_soup_multi, levels: [L1], tasks: $heat_soup, videos_per_level: 0}
+  heat_soup_multi: {run: heat_soup_multi, levels: [L1], tasks: [$heat_soup], videos_per_level: 0}
   plastic_new_task: {run: mt_act_plastic, levels: [L1, L2, L3], tasks: [place_toast_oven], videos_per_level: 1}
   plastic_single: {run: sta_place_toast_oven, levels: [L1, L2, L3], tasks: [place_toast_oven], videos_per_level: 0}
   plastic_activities: {run: mt_act_plastic, levels: [L1], tasks: [], activities: all, episodes: 5, videos_per_level: 0}
@@ -403,34 +411,25 @@ profiles:
       ablation: {samples: null, epochs: 2000}
       heat_soup: {samples: null, epochs: 2000}
       plasticity: {samples: null, epochs: 2000}
-    # Every run gets the paper's recipe: 2000 epochs, no time budget, the batch size and learning rate
-    # of the paper's tables (the runs' learning rates and warm-ups above are undone;
-    # the budgets above give every group 2,000 epochs).
-    # MT-ACT's table (lr 1e-5, batch 8) for MT-ACT, its ablations, single-task ACT and, as the paper
-    # states no recipe of theirs, VIL and CACTI; RT-1's table (lr 1e-4, batch 64) for RT-1 and for BeT,
-    # which the paper searched over the same grid.
+    # Every run gets the paper's recipe: 2000 epochs (the budgets above), no time budget, the batch size
+    # and learning rate of the paper's tables. The trainer above is MT-ACT's table (lr 1e-5, batch 8), also
+    # for VIL and CACTI, whose recipe the paper does not state; RT-1's table (lr 1e-4, batch 64) for RT-1 and
+    # for BeT, which the paper searched over the same grid. Only the runs that set their own learning rate,
+    # warm-up or batch are listed (tests/test_profiles.py checks every run's rate and batch at this scale).
     runs:
-      mt_act: {trainer: &paper_act {lr: 1.0e-5, batch_size: 8, warmup_steps: 0}}
-      mt_act_noaug: {trainer: *paper_act}
-      vil: {trainer: *paper_act}
-      cacti: {trainer: *paper_act}
+      vil: {trainer: &paper_act {lr: 1.0e-5, batch_size: 8, warmup_steps: 0}}
+      cacti: {trainer: {<<: *paper_act}}
       rt1: {trainer: &paper_rt1 {lr: 1.0e-4, batch_size: 64, warmup_steps: 0}}
-      bet: {trainer: *paper_rt1}
-      abl_base: {trainer: *paper_act}
-      abl_film_off: {trainer: *paper_act}
-      abl_chunk10: {trainer: *paper_act}
-      abl_chunk40: {trainer: *paper_act}
-      abl_aug0: {trainer: *paper_act}
-      abl_aug1: {trainer: *paper_act}
-      sta_flap_open_oven: {trainer: *paper_act}
-      sta_pick_bowl_table: {trainer: *paper_act}
-      sta_slide_in_bowl: {trainer: *paper_act}
-      sta_flap_close_oven: {trainer: *paper_act}
-      heat_soup_multi: {trainer: *paper_act}
-    plasticity_runs:
-      sta_place_toast_oven: {trainer: *paper_act}
+      bet: {trainer: {<<: *paper_rt1}}
+      abl_base: {trainer: {<<: *paper_act}}
+      abl_film_off: {trainer: {<<: *paper_act}}
+      abl_chunk10: {trainer: {<<: *paper_act}}
+      abl_chunk40: {trainer: {<<: *paper_act}}
+      abl_aug0: {trainer: {<<: *paper_act}}
+      abl_aug1: {trainer: {<<: *paper_act}}
+    plasticity_runs: {}       # (none sets its own)
     finetune_runs:
-      mt_act_plastic: {trainer: *paper_act}
+      mt_act_plastic: {trainer: {<<: *paper_act}}
     collect:
       demos_per_task: 200     # RoboSet(MT-ACT): 7,500 trajectories over 38 tasks
       image_size: [240, 424]

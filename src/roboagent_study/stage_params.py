@@ -35,6 +35,7 @@ STAGE_KEYS: dict[str, list[str]] = {
     "collect": ["seed", "collect"],
     "dataset_report": ["dataset_report"],
     "augment": ["augment"],
+    "augmentation_report": ["collect.image_size", "augment"],
     "collect_plasticity": ["seed", "collect", "plasticity.collect"],
     "augment_plasticity": ["augment", "plasticity.augment"],
     "train": ["runs.{key}", *_RUN],

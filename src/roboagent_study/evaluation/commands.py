@@ -38,7 +38,8 @@ def add_evaluate_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--level", "--levels", dest="levels", nargs="+", default=None,
                         help="generalization level(s): L1 L2 L3 L4 (train for a sanity check)")
     parser.add_argument("--episodes", type=int, default=None, help="episodes per task and level")
-    parser.add_argument("--tasks", nargs="+", default=None, help="task names (default: every task of each level)")
+    parser.add_argument("--tasks", nargs="+", default=None,
+                        help="task names and sets, e.g. '$L3' (default: every task of each level)")
     parser.add_argument("--activities", nargs="+", default=None,
                         help="whole activities to run (names, or 'all'); at L1 / L2 only")
     parser.add_argument("--activity-episodes", type=int, default=None, help="episodes per activity and level")
@@ -86,7 +87,8 @@ def build_run(args: argparse.Namespace):
 def _apply_eval_spec(args: argparse.Namespace) -> dict:
     """Fill ``args`` from ``evals.<args.from_params>`` of the params file; returns the evaluation
     section (``evaluation`` with the eval's own options merged over it). Command-line options win."""
-    from ..params import expand_task_sets, load_params
+    from ..params import load_params
+    from .config import expand_tasks
 
     if not Path(args.params).is_file():
         raise FileNotFoundError(f"--from-params needs a params file; none at {args.params}")
@@ -103,11 +105,12 @@ def _apply_eval_spec(args: argparse.Namespace) -> dict:
     args.method = args.method or method
     args.run_name = args.run_name or run
     args.out = args.out or str(DEFAULT_OUT_ROOT / args.from_params)
-    sets = params.get("task_sets")
+    sets, name = params.get("task_sets"), f"evals.{args.from_params}"
     if "tasks" in spec:
-        spec["tasks"] = expand_task_sets(spec["tasks"], sets)
+        spec["tasks"] = expand_tasks(spec["tasks"], f"{name}.tasks", sets)
     if spec.get("tasks_by_level"):
-        spec["tasks_by_level"] = {lv: expand_task_sets(v, sets) for lv, v in spec["tasks_by_level"].items()}
+        spec["tasks_by_level"] = {lv: expand_tasks(v, f"{name}.tasks_by_level.{lv}", sets)
+                                  for lv, v in spec["tasks_by_level"].items()}
     return {**dict(params.get("evaluation") or {}), **spec}
 
 
