@@ -172,10 +172,6 @@ def test_executed_notebooks_ran_every_cell(smoke_run):
     assert not list((smoke_run / "notebooks").glob("*.ipynb")), "notebook sources stay jupytext scripts"
 
 
-#: notebooks whose figures and paragraphs come from elsewhere (02: the augmentation stage's own)
-WITHOUT_PARAGRAPHS = {"02_augmentation"}
-
-
 def _outputs(nb: dict, mime: str) -> list[str]:
     out = []
     for c in nb["cells"]:
@@ -194,8 +190,6 @@ def test_executed_notebooks_show_their_figures_and_filled_in_paragraphs(smoke_ru
     from roboagent_study.analysis.outputs import NOTEBOOK_OUTPUTS
 
     for name in _notebooks(smoke_run):
-        if name in WITHOUT_PARAGRAPHS:
-            continue
         nb = json.loads((smoke_run / "build" / "notebooks" / f"{name}.ipynb").read_text())
         pngs, paragraphs = _outputs(nb, "image/png"), _outputs(nb, "text/markdown")
         want = len(NOTEBOOK_OUTPUTS.get(name, {}).get("figures", ())) or 1
