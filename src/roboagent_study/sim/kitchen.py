@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from .robot import panda_spec
+from .robot import FINGERTIP_SOLIMP, panda_spec
 
 BOX = mujoco.mjtGeom.mjGEOM_BOX
 CYL = mujoco.mjtGeom.mjGEOM_CYLINDER
@@ -394,8 +394,11 @@ def _add_objects(spec: mujoco.MjSpec) -> None:
     _geom(b, "plate_body", CYL, (0.07, 0.006), pos=(0, 0, 0.006), rgba=(0.95, 0.95, 0.95, 1), mass=0.1)
     _site(b, "plate_center", (0, 0, 0))
     b = _free(spec, "butter", next(i))
-    _geom(b, "butter_body", BOX, (0.03, 0.017, 0.013), pos=(0, 0, 0.013), rgba=(0.98, 0.88, 0.35, 1),
-          mass=0.05, friction=grip)
+    butter = _geom(b, "butter_body", BOX, (0.03, 0.017, 0.013), pos=(0, 0, 0.013), rgba=(0.98, 0.88, 0.35, 1),
+                   mass=0.05, friction=grip)
+    # As hard as the fingertips (sim.robot): with the default softness the pinched butter crept
+    # down the pads 1 cm per 5 s held, and a long carry in Baking Prep ended with it falling out.
+    butter.solimp = list(FINGERTIP_SOLIMP)
     _site(b, "butter_center", (0, 0, 0))
     _site(b, "butter_grasp", (0, 0, 0.016))
     _towel(_free(spec, "towel", next(i)), "towel", (0.2, 0.45, 0.8, 1), (0.9, 0.9, 0.95, 1))

@@ -18,6 +18,8 @@ FINGER_ACTUATORS = ("r_gripper_finger_joint", "l_gripper_finger_joint")
 EE_SITE = "end_effector"
 HAND_BODY = "panda0_link7"
 ROBOT_BODY_PREFIX = "panda0_"
+#: Contact impedance of the fingertips (harder than MuJoCo's default 0.9-0.95; see panda_spec).
+FINGERTIP_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
 FINGER_OPEN = 0.04  # metres per finger; the gripper opens to 8 cm
 #: A relaxed, top-down posture above the table: the start of every episode.
 HOME_QPOS = (0.0, -0.51, 0.0, -2.60, 0.0, 0.52, 0.0)
@@ -68,7 +70,7 @@ def panda_spec() -> mujoco.MjSpec:
     # lets a held object creep along the pads under its own weight until it drops.
     for geom in spec.geoms:
         if geom.classname.name == "panda_finger" and geom.contype:
-            geom.solimp = [0.95, 0.99, 0.001, 0.5, 2.0]
+            geom.solimp = list(FINGERTIP_SOLIMP)
     return spec
 
 
