@@ -110,3 +110,27 @@ def test_random_rarely_succeeds(tmp_path):
                       tmp_path)
     solved = table[table["random_successes"] > 0]
     assert solved.empty, f"solved at random: {solved[['task', 'level']].values.tolist()}"
+
+
+# Random-stand-in episodes of the audit that "placed" the lid on the table (train, the seeds of
+# its episodes 13 and 17): a random walk lowered it onto the table and let go.
+CHANCE_SEEDS = [19860328, 11448941]
+
+
+@pytest.mark.parametrize("seed", CHANCE_SEEDS)
+def test_the_random_stand_in_does_not_place_the_lid(seed):
+    from roboagent_study.sim.env import RoboPenKitchenEnv
+
+    env = RoboPenKitchenEnv("place_lid_table", "train", image_size=(24, 32))
+    obs, _ = env.reset(seed=seed, options={"task": "place_lid_table", "level": "train"})
+    policy = RandomPolicy()
+    policy.reset()
+    released = False
+    for _ in range(env.horizon):
+        obs, _, done, truncated, _ = env.step(policy.act(obs))
+        released = released or "held_at" in env.state and not env.world.held("jar_lid")
+        assert not done, "chance placed the lid"
+        if truncated:
+            break
+    env.close()
+    assert released, "the lid never left the hand: the episode shows nothing"

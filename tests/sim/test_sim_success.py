@@ -98,13 +98,22 @@ def test_an_object_thrown_onto_its_goal_is_not_placed(world, name, height):
         assert landed, "no throw landed on the goal: the test shows nothing"
 
 
+def _withdraw(world, task, state, rise=0.08):
+    """Raise the open hand straight up."""
+    q, err = world.ik.solve(world.ee_pos + [0, 0, rise], world.ee_quat, world.qp_arm, iters=200)
+    assert err < 0.01
+    world.set_ctrl(q, 0.0)
+    return _step(world, task, state, 5)
+
+
 def test_an_object_set_down_is_placed(world):
     task = get_task("place_butter_table")
     state = sample_episode(world, task, "L1", np.random.default_rng(0))
     _carry_over(world, task, state, task.obj, _goal(world, task.name), 0.06)
     _carry_over(world, task, state, task.obj, _goal(world, task.name), 0.004)   # lowered onto it
     world.set_ctrl(world.qp_arm, 0.0)
-    assert _step(world, task, state, 8)
+    _step(world, task, state, 8)
+    assert _withdraw(world, task, state)
 
 
 @pytest.mark.parametrize("name,joint,value,speed", [
@@ -121,3 +130,33 @@ def test_a_fixture_swinging_past_its_threshold_is_not_done(world, name, joint, v
     assert task.success(world, state), "at rest there, the task is done"
     world.data.qvel[world.ids.joint_dof(joint)] = speed
     assert not task.success(world, state), "still moving, it is not"
+
+
+# Chance does not place on the table: the audit's random stand-in set held objects down on the
+# open table often enough to pass for a policy, so "on the table" asks for the work area in
+# front of the robot and a hand that has withdrawn.
+
+def _set_down(world, task, state, goal):
+    """Carry the held object over ``goal``, lower it onto it and open the hand (no withdrawal)."""
+    _carry_over(world, task, state, task.obj, goal, 0.06)
+    _carry_over(world, task, state, task.obj, goal, 0.004)
+    world.set_ctrl(world.qp_arm, 0.0)
+    return _step(world, task, state, 8)
+
+
+@pytest.mark.parametrize("name", ["place_butter_table", "place_lid_table"])
+def test_a_place_is_done_only_once_the_hand_has_withdrawn(world, name):
+    task = get_task(name)
+    state = sample_episode(world, task, "L1", np.random.default_rng(0))
+    assert not _set_down(world, task, state, np.array([0.40, -0.05, 0.0])), "placed with the hand still on it"
+    assert _withdraw(world, task, state), "not placed after the hand rose off it"
+
+
+def test_a_set_down_among_the_fixtures_is_not_on_the_table(world):
+    # Where random walks set things down: at the back of the table between the fixtures (or
+    # against the robot's base, which a top-down hand cannot reach to script it here).
+    task = get_task("place_lid_table")
+    state = sample_episode(world, task, "L1", np.random.default_rng(1))
+    _set_down(world, task, state, np.array([0.61, -0.05, 0.0]))
+    assert world.touching_geom(task.obj, "table") and not world.held(task.obj)
+    assert not _withdraw(world, task, state)

@@ -53,8 +53,24 @@ def in_fixture(world: KitchenWorld, x: float, y: float, r: float) -> bool:
     return box(toaster[0] - 0.01, toaster[1], 0.08, 0.1)
 
 
-def free_table_spot(world: KitchenWorld, rng, obj: str, region=((0.30, 0.52), (-0.3, 0.3))) -> np.ndarray:
-    """A random table spot where ``obj`` fits clear of every other placed object and fixture."""
+#: The table's work area in front of the robot ((x range), (y range), m): where "on the table"
+#: is, for a Place. Nearer the robot's base the arm's own links stand; further back, the fixtures.
+TABLE_WORK_AREA = ((0.25, 0.57), (-0.35, 0.35))
+#: How far inside the work area the experts aim (m): a set-down rests a few cm off its target.
+WORK_AREA_MARGIN = 0.05
+
+
+def in_work_area(p) -> bool:
+    (x0, x1), (y0, y1) = TABLE_WORK_AREA
+    return x0 < p[0] < x1 and y0 < p[1] < y1
+
+
+def free_table_spot(world: KitchenWorld, rng, obj: str, region=None) -> np.ndarray:
+    """A random table spot where ``obj`` fits clear of every other placed object and fixture
+    (``region``: ((x range), (y range)); default the work area less its margin)."""
+    if region is None:
+        m = WORK_AREA_MARGIN
+        region = tuple((lo + m, hi - m) for lo, hi in TABLE_WORK_AREA)
     r = FOOTPRINT.get(obj, 0.05)
     xs = np.linspace(*region[0], 12)
     ys = np.linspace(*region[1], 31)

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import OVEN_FRONT, OVEN_TRAY_Z, container_rim, in_drawer_xy, inside_oven_xy, oven_frame
+from .geometry import OVEN_FRONT, OVEN_TRAY_Z, container_rim, in_drawer_xy, in_work_area, inside_oven_xy, oven_frame
 from .kitchen import WIPE_HALF
 from .world import KitchenWorld
 
@@ -26,6 +26,9 @@ OBJECT_REST_SPIN = 1.0
 #: experts let go 0-1 cm above the goal; a drop from carrying height or a throw is further.
 RELEASE_DROP = 0.03
 RELEASE_SLIDE = 0.03
+#: A hand that set an object down on the open table has withdrawn: no finger touches it and
+#: the hand is this much higher above it (m) than when it held it (the experts rise 10 cm).
+HAND_CLEAR = 0.03
 
 
 def _still(world, joint: str) -> bool:
@@ -64,10 +67,13 @@ def picked(obj: str, lift: float = LIFT):
 
 
 def track_release(obj: str):
-    """Task update: where ``obj`` was at the last step the fingers held it (where it was let go)."""
+    """Task update: where ``obj`` was at the last step the fingers held it (where it was let go),
+    and how high above it the hand was then (``grip_height``)."""
     def update(world: KitchenWorld, state: dict) -> None:
         if world.held(obj):
-            state.setdefault("held_at", {})[obj] = world.obj_pos(obj).tolist()
+            p = world.obj_pos(obj)
+            state.setdefault("held_at", {})[obj] = p.tolist()
+            state.setdefault("grip_height", {})[obj] = float(world.ee_pos[2] - p[2])
     return update
 
 
@@ -89,15 +95,32 @@ def let_down(world, state, obj: str, drop: float = RELEASE_DROP, slide: float = 
     return held_at[2] - p[2] < drop and float(np.hypot(*(held_at[:2] - p[:2]))) < slide
 
 
+def withdrawn(world, state, obj: str) -> bool:
+    """The hand has let go and moved off: no finger touches ``obj`` and the hand is HAND_CLEAR
+    higher above it than when it held it (needs ``track_release(obj)``)."""
+    grip = state.get("grip_height", {}).get(obj)
+    if grip is None or world.touched_by_hand(obj):
+        return False
+    return float(world.ee_pos[2] - world.obj_pos(obj)[2]) > grip + HAND_CLEAR
+
+
 def on_table(obj: str):
-    """Set down on the table top (touching it, whichever side down), outside every fixture."""
+    """Set down on the table's work area (touching the table, whichever side down), outside every
+    fixture, and the hand withdrawn.
+
+    The open table is a goal a random walk of the arm reaches: lowered by chance and let go
+    there, an object held at the start counted as placed too often for the task audit's random
+    stand-in. So a place is done once the hand has moved off the object, and where the
+    demonstrations set things down (the work area), not against the robot's base or behind the
+    fixtures.
+    """
     def ok(world, state):
         p = world.obj_pos(obj)
         if p[2] > 0.05 or not world.touching_geom(obj, "table") or not let_down(world, state, obj):
             return False
-        if in_drawer_xy(world, p) or inside_oven_xy(world, p):
+        if in_drawer_xy(world, p) or inside_oven_xy(world, p) or not in_work_area(p):
             return False
-        return 0.15 < p[0] < 0.85 and abs(p[1]) < 0.75
+        return withdrawn(world, state, obj)
     return ok
 
 

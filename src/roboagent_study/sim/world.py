@@ -246,6 +246,10 @@ class KitchenWorld:
         touched = self._touching_bodies(obj)
         return bool(np.isin(self._finger_bodies, touched).all())
 
+    def touched_by_hand(self, obj: str) -> bool:
+        """Either finger touches the object."""
+        return bool(np.isin(self._finger_bodies, self._touching_bodies(obj)).any())
+
     # --- physics --------------------------------------------------------------------------
     def forward(self) -> None:
         mujoco.mj_forward(self.model, self.data)
