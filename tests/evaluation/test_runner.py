@@ -1,5 +1,7 @@
 """The harness end to end: reproducible rows, serial == parallel == lockstep, activities, crashes."""
 
+from pathlib import Path
+
 import pytest
 from conftest import RELIABLE, fake_embeddings, outcomes
 from eval_testing import CountingExpert, CrashingSource, InProcessSource
@@ -159,3 +161,32 @@ def test_resume_refuses_other_settings(tmp_path, tiny_config):
     cfg.horizon = 3
     with pytest.raises(ValueError, match="horizon: 2 -> 3"):
         evaluate(cfg, EXPERT, tmp_path)
+
+
+def test_rollouts_take_instruction_embeddings_from_the_training_cache_without_the_model(tmp_path, monkeypatch):
+    """The eval stages reuse the training runs' embedding cache: ~10 s of sentence-model loading
+    per stage otherwise (most of a smoke eval)."""
+    import json
+
+    import numpy as np
+    import yaml
+
+    from roboagent_study.data import language
+    from roboagent_study.data.dataset import DatasetConfig
+    from roboagent_study.evaluation.commands import EMBEDDING_CACHE
+    from roboagent_study.evaluation.plan import EpisodeSpec
+    from roboagent_study.evaluation.runner import instruction_embeddings
+
+    params = yaml.safe_load(open("params.yaml"))
+    assert EMBEDDING_CACHE == Path(params["training_data"]["cache_dir"]) / DatasetConfig().embeddings_filename
+    sentence = get_task("flap_open_oven").instruction
+    vec = np.zeros(language.LANG_DIM, dtype=np.float32)
+    vec[3] = 1.0
+    cache = tmp_path / "instruction_embeddings.json"
+    cache.write_text(json.dumps({"model": language.MODEL_NAME, "dim": language.LANG_DIM,
+                                 "embeddings": {sentence: vec.tolist()}}))
+    monkeypatch.setattr(language, "_MEMORY", {})
+    monkeypatch.setattr(language, "load_sentence_model", lambda *a, **k: pytest.fail("loaded the model"))
+    spec = EpisodeSpec(kind="task", unit="flap_open_oven", level="L1", condition="none", episode=0, seed=1)
+    got = instruction_embeddings([spec], cache)
+    np.testing.assert_array_equal(got[sentence], vec)

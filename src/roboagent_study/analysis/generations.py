@@ -113,8 +113,12 @@ def check(root: str | os.PathLike = ".", stage: str = "report",
         if stage not in stages:
             raise ValueError(f"no stage {stage!r} in {root / 'dvc.yaml'}; stages: {sorted(stages)}")
         graph = repo.index.graph
-        upstream = sorted(s.addressing for s in nx.descendants(graph, stages[stage]))
-        status = repo.status(targets=upstream) if upstream else {}
+        upstream_stages = sorted(nx.descendants(graph, stages[stage]), key=lambda s: s.addressing)
+        upstream = [s.addressing for s in upstream_stages]
+        status: dict[str, Any] = {}
+        with repo.lock:   # each stage's own status: `repo.status(targets)` re-collects per target (~1 s each)
+            for st in upstream_stages:
+                status.update(st.status())
         evals = {name.split("@", 1)[1]: {s.addressing for s in nx.descendants(graph, st)}
                  for name, st in stages.items() if name.startswith("eval@")}
     stale = {name: why for name, entries in status.items() if (why := _reasons(entries))}

@@ -25,6 +25,8 @@ from pathlib import Path
 DEFAULT_OUT_ROOT = Path("results") / "evaluation"
 #: Where the study's training runs live (``runs/<run>``, the DVC train stages' outputs).
 RUNS_ROOT = Path("runs")
+#: The instruction embeddings the training runs cache (``training_data.cache_dir``); rollouts reuse them.
+EMBEDDING_CACHE = Path("data") / "cache" / "instruction_embeddings.json"
 
 
 def add_evaluate_arguments(parser: argparse.ArgumentParser) -> None:
@@ -59,6 +61,10 @@ def add_evaluate_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-resume", action="store_true",
                         help="refuse to write into a folder that already holds episodes.csv")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--embedding-cache", default=str(EMBEDDING_CACHE),
+                        help="instruction embeddings computed earlier (a memo: a sentence found there skips "
+                             "loading the sentence model, ~10 s; one missing is embedded and added); "
+                             f"'none': keep them in memory only (default: {EMBEDDING_CACHE})")
 
 
 def build_run(args: argparse.Namespace):
@@ -120,7 +126,9 @@ def _evaluate(args: argparse.Namespace) -> int:
 
     config, source, out = build_run(args)
     try:
-        result = evaluate(config, source, out, progress=not args.quiet, log=lambda m: print(m, file=sys.stderr))
+        cache = None if args.embedding_cache in (None, "none") else args.embedding_cache
+        result = evaluate(config, source, out, embedding_cache=cache, progress=not args.quiet,
+                          log=lambda m: print(m, file=sys.stderr))
     except RuntimeError as err:
         print(f"roboagent-study evaluate: error: {err}", file=sys.stderr)
         return 1
