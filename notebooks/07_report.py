@@ -37,7 +37,7 @@ paper = paper_numbers()
 # %%
 gens = generations.check(".", stage="report", evaluation_dir=out / "evaluation")
 config = dataclasses.replace(config, stale=tuple(generations.enforce(gens, config.generations)))
-show_markdown(gens.markdown() or "**One generation:** every stage upstream of the report is up to date.")
+show_markdown(gens.summary())
 
 # %% [markdown]
 # ## The study's tables, recomputed from the episode rows (as notebooks 03-06 wrote them)

@@ -71,6 +71,7 @@ def test_one_generation_is_not_mixed_and_the_check_runs_inside_the_report_stage(
     gens = generations.check(project)
     assert gens.checked and not gens.mixed and gens.markdown() == ""
     assert gens.upstream["a"] == {"train@a"}
+    assert gens.summary().startswith("**One generation:** all 4 stages upstream") and "2 evaluation folders" in gens.summary()
     # the report stage ran the same check while DVC ran it (DVC's locks let it read the upstream stages)
     assert (project / "report.txt").read_text() == "[][]"
     assert generations.enforce(gens, "refuse") == {}

@@ -37,6 +37,13 @@ class Generations:
     orphans: list[str] = field(default_factory=list)
     upstream: dict[str, set[str]] = field(default_factory=dict)   # eval key -> stages it rests on
     checked: bool = True          # False: no DVC project here (a notebook run outside the pipeline)
+    n_upstream: int = 0           # stages checked
+
+    def summary(self) -> str:
+        """One line for the notebook: the banner when mixed or unchecked, else what was checked."""
+        return self.markdown() or (f"**One generation:** all {self.n_upstream} stages upstream of the report are "
+                                   f"up to date (`dvc status` and the lock's chain), and each of the "
+                                   f"{len(self.upstream)} evaluation folders is written by its stage.")
 
     @property
     def mixed(self) -> bool:
@@ -130,7 +137,8 @@ def check(root: str | os.PathLike = ".", stage: str = "report",
     folders = sorted(p.name for p in eval_root.iterdir() if p.is_dir()) if eval_root.is_dir() else []
     orphans = [key for key in folders if key not in evals]
     return Generations(stale=dict(sorted(stale.items())), orphans=orphans,
-                       upstream={key: ups for key, ups in evals.items() if key in folders})
+                       upstream={key: ups for key, ups in evals.items() if key in folders},
+                       n_upstream=len(upstream))
 
 
 def enforce(generations: Generations, mode: str) -> dict[str, list[str]]:
