@@ -1,5 +1,6 @@
 """The report's generation check (analysis/generations.py) on a small DVC project of the study's shape:
 train@<run> -> eval@<run> -> report, run for real with `dvc repro`."""
+import dataclasses
 import os
 import shutil
 import subprocess
@@ -137,7 +138,7 @@ def test_outside_a_dvc_project_nothing_is_refused_and_the_banner_says_unchecked(
 
 def test_the_report_marks_stale_labels_and_rejects_an_unknown_mode():
     cfg = ReportConfig.from_dict({"main": {"mt_act": "MT-ACT"}, "generations": "mark"})
-    cfg = __import__("dataclasses").replace(cfg, stale=("mt_act",))
+    cfg = dataclasses.replace(cfg, stale=("mt_act",))
     assert cfg.label("mt_act") == "MT-ACT (stale)" and cfg.label("vil") == "vil"
     with pytest.raises(ValueError, match="report.generations must be one of"):
         ReportConfig.from_dict({"generations": "ignore"})

@@ -177,7 +177,7 @@ def test_rollouts_take_instruction_embeddings_from_the_training_cache_without_th
     from roboagent_study.evaluation.plan import EpisodeSpec
     from roboagent_study.evaluation.runner import instruction_embeddings
 
-    params = yaml.safe_load(open("params.yaml"))
+    params = yaml.safe_load((Path(__file__).resolve().parents[2] / "params.yaml").read_text())
     assert EMBEDDING_CACHE == Path(params["training_data"]["cache_dir"]) / DatasetConfig().embeddings_filename
     sentence = get_task("flap_open_oven").instruction
     vec = np.zeros(language.LANG_DIM, dtype=np.float32)

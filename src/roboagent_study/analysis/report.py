@@ -19,8 +19,8 @@ import pandas as pd
 
 from ..evaluation.results import write_text_atomic
 from ..sim.tasks import TASKS
-from .generations import MODES as GENERATION_MODES
 from .claims import GENERAL_RULES, NOT_EVALUATED, VERDICTS, Verdict, fmt, paper_vs_ours, power_table, rate_of
+from .generations import MODES as GENERATION_MODES
 from .stats import Rate
 from .study import DEFAULT_ROLES, FINAL, HEAT_SOUP_KEYS, PLASTICITY_KEYS, SWEEPS
 
