@@ -296,11 +296,13 @@ evals:
 # The task audit (DVC stage audit, evaluation/audit.py): the hold, random and expert stand-ins on
 # every task at every level it is valid for. A task the hold stand-in solves, or the random one on
 # 5% of its episodes or more, does not need the policy; the expert shows it can be done. The
-# stand-ins do not look at the images: small ones render fast.
+# stand-ins do not look at the images: no camera is rendered.
 audit:
   out: results/audit
   episodes: {hold: 1, random: 4, expert: 1}
-  image_size: [24, 32]
+  # where chance could succeed (Place: letting go anywhere; Slide-Open: shoving the drawer), 20 random
+  # episodes: one success in them is already 5%
+  skill_episodes: {random: {Place: 20, Slide-Open: 20}}
   workers: 0                # 0 = all cores
 
 # The figures, tables and REPORT.md (notebooks/03_training.py to 07_report.py): which evaluation plays which role.

@@ -44,7 +44,7 @@ STAGE_KEYS: dict[str, list[str]] = {
     "eval": ["evals.{key}", "evaluation", "task_sets"],
     "search": ["searches.{key}", "runs.{item[run]}", "policies", "trainer", "training_data", "task_sets",
                "budgets"],
-    "audit": ["audit"],
+    "audit": ["audit", "task_sets"],
     "training_report": ["report", "policies", "trainer", "runs", "training_data", "task_sets", "budgets",
                         "plasticity_runs", "finetune_runs", "evals"],
     "evaluation_report": ["report", "audit.out"],

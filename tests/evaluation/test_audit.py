@@ -4,6 +4,8 @@ The slow tests audit every task. ``plunge_toaster`` succeeds without motion unti
 start is randomised in ``sim/`` (issue 17, point 1, another branch): until then they fail on it.
 """
 
+import json
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -77,11 +79,15 @@ def test_audit_config_checks_its_input():
         AuditConfig(episodes={"random": 0})
     with pytest.raises(ValueError, match="unknown task"):
         AuditConfig(tasks=("fly_away",))
+    with pytest.raises(ValueError, match=r"unknown skill\(s\) \['Juggle'\]"):
+        AuditConfig(skill_episodes={"random": {"Juggle": 20}})
+    with pytest.raises(ValueError, match=r"skill_episodes\['random'\]\['Place'\] must be a positive int"):
+        AuditConfig(skill_episodes={"random": {"Place": 0}})
 
 
 def test_audit_command_writes_rows_and_table(tmp_path, capsys):
     out, table = tmp_path / "audit", tmp_path / "tables" / "audit.csv"
-    argv = ["audit", "--levels", "L1", "--tasks", "slide_open_drawer", "--episodes", "1", "--image-size", *map(str, HW),
+    argv = ["audit", "--levels", "L1", "--tasks", "slide_open_drawer", "--episodes", "1",
             "--out", str(out), "--table", str(table), "--quiet", "--check"]
     assert main(argv) == 0
     t = pd.read_csv(table)
@@ -92,6 +98,28 @@ def test_audit_command_writes_rows_and_table(tmp_path, capsys):
     assert any(ln.startswith("| slide_open_drawer") for ln in audit_markdown(t).splitlines())
     assert main(argv) == 0  # resumes: nothing is rolled out again
     assert "0 to run" in capsys.readouterr().err
+    assert json.loads((out / "hold" / "eval_config.json").read_text())["config"]["cameras"] == []  # none rendered
+
+
+def test_skill_episodes_give_chance_tasks_more_random_episodes(tmp_path):
+    config = AuditConfig(methods=("random",), levels=("L1",), episodes={"random": 1},
+                         skill_episodes={"random": {"Slide-Open": 3}}, tasks=["$heat_soup", "slide_open_drawer"],
+                         horizon=2)
+    assert config.tasks[:4] == ("flap_open_oven", "pick_bowl_table", "slide_in_bowl", "flap_close_oven")
+    assert config.task_groups("random") == {1: config.tasks[:4], 3: ("slide_open_drawer",)}
+    assert config.eval_config("random").cameras == ()
+    table = run_audit(config, tmp_path).set_index("task")
+    assert table.loc["slide_open_drawer", "random_n"] == 3 and table.loc["pick_bowl_table", "random_n"] == 1
+    assert (tmp_path / "random_3" / "episodes.csv").is_file()
+
+
+def test_the_audit_stage_expands_params_task_sets(tmp_path, monkeypatch):
+    params = tmp_path / "params.yaml"
+    params.write_text("scale: default\ntask_sets: {mine: [slide_open_drawer]}\n"
+                      "audit: {tasks: [$mine], levels: [L1], episodes: 1, horizon: 2, out: audit, methods: [hold]}\n")
+    monkeypatch.chdir(tmp_path)
+    assert main(["audit", "--from-params", "--params", str(params), "--quiet"]) == 0
+    assert pd.read_csv(tmp_path / "audit" / "audit.csv")["task"].tolist() == ["slide_open_drawer"]
 
 
 @pytest.mark.slow

@@ -1,5 +1,6 @@
 """The harness end to end: reproducible rows, serial == parallel == lockstep, activities, crashes."""
 
+import dataclasses
 from pathlib import Path
 
 import pytest
@@ -38,6 +39,39 @@ def test_parallel_gives_the_serial_rows(serial_rows, tmp_path):
     par = evaluate(cfg, EXPERT, tmp_path)
     assert par.timing["workers"] == 2
     assert outcomes(par.rows) == outcomes(serial.rows)
+
+
+def test_stand_ins_give_the_same_rows_without_rendering(serial_rows, tmp_path, monkeypatch):
+    """The expert does not look at the images: rendering no camera (the audit's setting) changes no
+    outcome, and the envs really render none."""
+    from roboagent_study.evaluation import rollout
+
+    cfg, rendered = serial_rows
+    made = []
+    real = rollout.RoboPenKitchenEnv
+
+    def spy(*args, **kwargs):
+        env = real(*args, **kwargs)
+        made.append(env.cameras)
+        return env
+
+    monkeypatch.setattr(rollout, "RoboPenKitchenEnv", spy)
+    cfg = dataclasses.replace(cfg, workers=1, videos_per_level=0, conditions=("none",), cameras=())
+    unrendered = evaluate(cfg, EXPERT, tmp_path)
+    assert made and all(cams == () for cams in made)
+    assert outcomes(unrendered.rows) == outcomes([r for r in rendered.rows if r["condition"] == "none"])
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"cameras": ["left", "front"]}, r"unknown camera\(s\) \['front'\]"),
+    ({"cameras": [], "videos_per_level": 1}, "need them all"),
+    ({"cameras": ["left"], "videos_per_level": 0, "conditions": ["blocked_1"]}, "need them all"),
+])
+def test_cameras_are_checked(kwargs, match):
+    from roboagent_study.evaluation.config import EvalConfig
+
+    with pytest.raises(ValueError, match=match):
+        EvalConfig(tasks=("slide_open_drawer",), **kwargs)
 
 
 def test_lockstep_batches_give_the_one_at_a_time_rows(tmp_path, tiny_config):

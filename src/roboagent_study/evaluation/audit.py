@@ -24,8 +24,8 @@ from typing import Any
 
 import pandas as pd
 
-from ..sim.tasks import TASKS
-from .config import EVAL_LEVELS, EvalConfig
+from ..sim.tasks import TASKS, get_task
+from .config import EVAL_LEVELS, EvalConfig, allowed_at, expand_tasks
 from .metrics import task_table
 from .policy_loader import PolicySpec
 from .stand_ins import STAND_INS
@@ -47,8 +47,13 @@ class AuditConfig:
     levels: levels audited; every task runs at each of them it is valid for.
     episodes: episodes per task and level: ``{method: int}`` (missing methods take
         ``DEFAULT_EPISODES``) or one int for every method.
-    tasks: task names (None: every task of the registry).
-    image_size: camera (height, width); small, since no stand-in looks at the images.
+    skill_episodes: ``{method: {skill: int}}``, episodes per task of those skills instead, e.g.
+        ``{"random": {"Place": 20}}`` where chance could succeed (letting go anywhere, shoving a
+        drawer): "under 5%" needs about 20 episodes. Their rows go to ``<method>_<n>/``.
+    tasks: task names and the registry's ``$sets`` (None: every task of the registry).
+    cameras: the cameras rendered: none by default, since no stand-in looks at the images (a
+        step is then physics only, about 3x faster than four small views).
+    image_size: camera (height, width) when ``cameras`` names any.
     horizon: steps per task (None: each task's own; shorter only for tests).
     workers: rollout processes (0: all cores; 1: in this process).
     run: the label of the rows' ``run`` column.
@@ -57,7 +62,9 @@ class AuditConfig:
     methods: tuple[str, ...] = AUDIT_METHODS
     levels: tuple[str, ...] = EVAL_LEVELS
     episodes: int | Mapping[str, int] = field(default_factory=lambda: dict(DEFAULT_EPISODES))
+    skill_episodes: Mapping[str, Mapping[str, int]] = field(default_factory=dict)
     tasks: tuple[str, ...] | None = None
+    cameras: tuple[str, ...] = ()
     image_size: tuple[int, int] = (24, 32)
     horizon: int | None = None
     workers: int = 1
@@ -80,8 +87,20 @@ class AuditConfig:
             n = self.episodes_of(m)
             if isinstance(n, bool) or not isinstance(n, int) or n < 1:
                 raise ValueError(f"episodes of {m!r} must be a positive int, got {n!r}")
+        self.skill_episodes = {str(m): dict(by_skill or {}) for m, by_skill in dict(self.skill_episodes or {}).items()}
+        bad = sorted(set(self.skill_episodes) - set(AUDIT_METHODS))
+        if bad:
+            raise ValueError(f"skill_episodes names unknown method(s) {bad}; valid: {list(AUDIT_METHODS)}")
+        skills = sorted({get_task(t).skill for t in TASKS})
+        for m, by_skill in self.skill_episodes.items():
+            bad = sorted(set(by_skill) - set(skills))
+            if bad:
+                raise ValueError(f"skill_episodes[{m!r}] names unknown skill(s) {bad}; valid: {skills}")
+            for skill, n in by_skill.items():
+                if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+                    raise ValueError(f"skill_episodes[{m!r}][{skill!r}] must be a positive int, got {n!r}")
         if self.tasks is not None:
-            self.tasks = tuple(self.tasks)
+            self.tasks = expand_tasks(self.tasks, "audit tasks")  # the registry's sets: $L3, $heat_soup, ...
             bad = [t for t in self.tasks if t not in TASKS]
             if bad:
                 raise ValueError(f"unknown task(s) {bad}; valid tasks: {sorted(TASKS)}")
@@ -90,12 +109,22 @@ class AuditConfig:
     def episodes_of(self, method: str) -> int:
         return self.episodes[method] if isinstance(self.episodes, Mapping) else self.episodes
 
-    def eval_config(self, method: str) -> EvalConfig:
-        """The harness's settings for one stand-in's part of the audit."""
-        return EvalConfig(levels=self.levels, episodes=self.episodes_of(method),
-                          tasks=self.tasks if self.tasks is not None else tuple(TASKS),
-                          image_size=self.image_size, horizon=self.horizon, workers=self.workers,
-                          videos_per_level=0)
+    def task_groups(self, method: str) -> dict[int, tuple[str, ...]]:
+        """``{episodes: tasks}`` of one stand-in: its count, and ``skill_episodes``' for those skills."""
+        by_skill = self.skill_episodes.get(method, {})
+        groups: dict[int, list[str]] = {}
+        for t in self.tasks if self.tasks is not None else tuple(TASKS):
+            groups.setdefault(by_skill.get(get_task(t).skill, self.episodes_of(method)), []).append(t)
+        return {n: tuple(ts) for n, ts in groups.items()}
+
+    def eval_config(self, method: str, episodes: int | None = None,
+                    tasks: tuple[str, ...] | None = None) -> EvalConfig:
+        """The harness's settings for one stand-in's part of the audit (its tasks with ``episodes``
+        episodes each: by default its count and every task)."""
+        tasks = tasks if tasks is not None else self.tasks if self.tasks is not None else tuple(TASKS)
+        return EvalConfig(levels=self.levels, episodes=episodes or self.episodes_of(method), tasks=tasks,
+                          image_size=self.image_size, cameras=tuple(self.cameras), horizon=self.horizon,
+                          workers=self.workers, videos_per_level=0)
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -151,11 +180,15 @@ def run_audit(config: AuditConfig, out_dir: str | os.PathLike, *, table_path: st
     rows: list[dict] = []
     for method in config.methods:
         spec = PolicySpec(method, None, "cpu", config.run)
-        res = evaluate(config.eval_config(method), spec, out_dir / method, embeddings=None, progress=progress,
-                       log=log)
-        if res.errors:
-            raise RuntimeError(f"{len(res.errors)} {method} episode(s) crashed; see {out_dir / method / 'errors.csv'}")
-        rows += res.rows
+        for n, tasks in config.task_groups(method).items():
+            if not any(allowed_at(t, lv) for t in tasks for lv in config.levels):
+                continue  # a group with no task at the audited levels (e.g. L3 only, no Place task there)
+            folder = out_dir / (method if n == config.episodes_of(method) else f"{method}_{n}")
+            res = evaluate(config.eval_config(method, n, tasks), spec, folder, embeddings=None, progress=progress,
+                           log=log)
+            if res.errors:
+                raise RuntimeError(f"{len(res.errors)} {method} episode(s) crashed; see {folder / 'errors.csv'}")
+            rows += res.rows
     table = audit_table(rows)
     path = Path(table_path) if table_path is not None else out_dir / AUDIT_CSV
     write_rows_atomic(path, table.to_dict(orient="records"), tuple(table.columns))

@@ -152,13 +152,17 @@ DEFAULT_AUDIT_OUT = Path("results") / "audit"
 def _audit_from_params(args: argparse.Namespace) -> dict:
     """The ``audit`` section of the params file (the DVC stage's settings), profile merged."""
     from ..params import load_params
+    from .config import expand_tasks
 
     if not Path(args.params).is_file():
         raise FileNotFoundError(f"--from-params needs a params file; none at {args.params}")
-    section = dict(load_params(args.params).get("audit") or {})
+    params = load_params(args.params)
+    section = dict(params.get("audit") or {})
     if not section:
         raise ValueError(f"{args.params} has no `audit` section")
-    known = {"out", "table", "methods", "levels", "tasks", "episodes", "image_size", "horizon", "workers"}
+    if section.get("tasks") is not None:  # params.yaml's task sets too ($ablation, ...)
+        section["tasks"] = expand_tasks(section["tasks"], "audit.tasks", params.get("task_sets"))
+    known = {"out", "table", "methods", "levels", "tasks", "episodes", "skill_episodes", "horizon", "workers"}
     bad = sorted(set(section) - known)
     if bad:
         raise ValueError(f"unknown key(s) {bad} in {args.params}'s audit section; valid: {sorted(known)}")
@@ -177,8 +181,8 @@ def _audit(args: argparse.Namespace) -> int:
     levels = args.levels or spec.get("levels")
     kw = {"levels": levels} if levels else {}
     config = AuditConfig(methods=tuple(args.methods or spec.get("methods") or DEFAULT_EPISODES),
-                         episodes=episodes, tasks=args.tasks or spec.get("tasks"),
-                         image_size=tuple(args.image_size or spec.get("image_size") or (24, 32)),
+                         episodes=episodes, skill_episodes=spec.get("skill_episodes") or {},
+                         tasks=args.tasks or spec.get("tasks"),
                          horizon=args.horizon if args.horizon is not None else spec.get("horizon"),
                          workers=args.workers if args.workers is not None else spec.get("workers", 1), **kw)
     out = Path(args.out or spec.get("out") or DEFAULT_AUDIT_OUT)
@@ -209,8 +213,6 @@ def add_audit_arguments(parser: argparse.ArgumentParser) -> None:
     for m, n in (("hold", 2), ("random", 10), ("expert", 5)):
         parser.add_argument(f"--{m}-episodes", type=int, default=None,
                             help=f"episodes per task and level of {m} (default {n}; overrides --episodes)")
-    parser.add_argument("--image-size", type=int, nargs=2, metavar=("H", "W"), default=None,
-                        help="camera image size (default 24 32: the stand-ins do not look, small is faster)")
     parser.add_argument("--horizon", type=int, default=None, help="steps per task (default: each task's own)")
     parser.add_argument("--workers", type=int, default=None, help="rollout processes (0 = all cores; default 1)")
     parser.add_argument("--out", default=None, help=f"folder of the rows, one per method (default {DEFAULT_AUDIT_OUT})")

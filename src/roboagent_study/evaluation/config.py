@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ..constants import CAMERAS
 from ..params import expand_task_sets
 from ..sim.levels import check_level
 from ..sim.task_sets import builtin_task_sets
@@ -62,6 +63,9 @@ class EvalConfig:
     conditions: robustness conditions from ``CONDITIONS``; every task episode is run under each.
     image_size: (height, width) of every camera (None: the policy's ``image_hw``, else the env's
         default). Must match what the policy was trained on.
+    cameras: the cameras rendered (None: all four, what a policy sees). ``()`` renders none,
+        for the stand-ins, which do not look at the images (the task audit): a step is then
+        physics only, about 3x faster. Videos and blocked-camera conditions need all four.
     horizon: steps per task before truncation (None: each task's own horizon). Short horizons
         are for tests and smoke runs only.
     workers: rollout processes (0: all cores; 1: in this process, no subprocess at all).
@@ -82,6 +86,7 @@ class EvalConfig:
     activity_episodes: int | None = None
     conditions: tuple[str, ...] = ("none",)
     image_size: tuple[int, int] | None = None
+    cameras: tuple[str, ...] | None = None
     horizon: int | None = None
     workers: int = 0
     envs_per_worker: int = 1
@@ -143,7 +148,7 @@ class EvalConfig:
             if bad:
                 raise ValueError(f"unknown task(s) {bad}; valid tasks: {sorted(TASKS)}")
             for t in self.tasks:
-                if not any(_allowed(t, lv) for lv in self.levels):
+                if not any(allowed_at(t, lv) for lv in self.levels):
                     raise ValueError(f"task {t!r} ({get_task(t).split} split) cannot be evaluated at "
                                      f"level(s) {list(self.levels)}")
         if self.activities and not any(lv in ACTIVITY_LEVELS for lv in self.levels):
@@ -156,6 +161,17 @@ class EvalConfig:
             if len(hw) != 2 or min(hw) < 8:
                 raise ValueError(f"image_size must be (height, width), each >= 8, got {self.image_size!r}")
             self.image_size = hw
+        if self.cameras is not None:
+            self.cameras = _as_tuple(self.cameras, "cameras") if self.cameras else ()
+            bad = [c for c in self.cameras if c not in CAMERAS]
+            if bad:
+                raise ValueError(f"unknown camera(s) {bad}; valid cameras: {list(CAMERAS)}")
+            if set(self.cameras) != set(CAMERAS):
+                blocked = [c for c in self.conditions if c.startswith("blocked")]
+                if blocked or self.videos_per_level:
+                    raise ValueError(f"cameras {list(self.cameras)} render fewer than all four "
+                                     f"{list(CAMERAS)}: conditions {blocked} and videos "
+                                     f"(videos_per_level={self.videos_per_level}) need them all")
         if self.horizon is not None and (not isinstance(self.horizon, int) or self.horizon < 1):
             raise ValueError(f"horizon must be a positive int or None, got {self.horizon!r}")
         if not isinstance(self.workers, int) or self.workers < 0:
@@ -175,10 +191,10 @@ class EvalConfig:
     def tasks_at(self, level: str) -> list[str]:
         """Tasks evaluated at ``level`` (registry order)."""
         if self.tasks_by_level and level in self.tasks_by_level:
-            return [t for t in self.tasks_by_level[level] if _allowed(t, level)]
+            return [t for t in self.tasks_by_level[level] if allowed_at(t, level)]
         if self.tasks is None:
             return level_tasks(level)
-        return [t for t in self.tasks if _allowed(t, level)]
+        return [t for t in self.tasks if allowed_at(t, level)]
 
     def tasks_at_any_level(self) -> bool:
         return any(self.tasks_at(lv) for lv in self.levels)
@@ -215,7 +231,8 @@ class EvalConfig:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in out.items()}
 
 
-def _allowed(task: str, level: str) -> bool:
+def allowed_at(task: str, level: str) -> bool:
+    """Whether ``task`` can be evaluated at ``level`` (the registry's splits)."""
     try:
         check_level(get_task(task), level)
     except ValueError:

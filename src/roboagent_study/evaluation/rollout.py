@@ -59,8 +59,11 @@ class TimedEnv:
         return t
 
 
-def make_env(spec: EpisodeSpec, image_size: tuple[int, int], horizon: int | None) -> TimedEnv:
-    return TimedEnv(RoboPenKitchenEnv(spec.tasks[0], spec.level, image_size=image_size, horizon=horizon))
+def make_env(spec: EpisodeSpec, image_size: tuple[int, int], horizon: int | None,
+             cameras: tuple[str, ...] | None = None) -> TimedEnv:
+    """The episode's env, rendering ``cameras`` (None: all four)."""
+    kwargs = {} if cameras is None else {"cameras": cameras}
+    return TimedEnv(RoboPenKitchenEnv(spec.tasks[0], spec.level, image_size=image_size, horizon=horizon, **kwargs))
 
 
 class _Episode:

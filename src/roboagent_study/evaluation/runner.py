@@ -76,6 +76,7 @@ class _WorkerSetup:
     """Everything a worker needs besides its jobs (plain data: it is pickled to spawned workers)."""
 
     image_size: tuple[int, int]
+    cameras: tuple[str, ...] | None
     horizon: int | None
     torch_threads: int
     video_dir: str
@@ -141,7 +142,8 @@ class _JobRunner:
 
     def _envs(self, specs: list[EpisodeSpec]):
         while len(self.envs) < len(specs):
-            self.envs.append(make_env(specs[len(self.envs)], self.setup.image_size, self.setup.horizon))
+            self.envs.append(make_env(specs[len(self.envs)], self.setup.image_size, self.setup.horizon,
+                                      self.setup.cameras))
         return self.envs[:len(specs)]
 
     def _label(self, row: dict[str, Any]) -> dict[str, Any]:
@@ -239,8 +241,8 @@ def evaluate(config: EvalConfig, source, out_dir: str | os.PathLike, *,
         from .stand_ins import STAND_INS
 
         embeddings = None if source.method in STAND_INS else instruction_embeddings(todo, embedding_cache)
-    setup = _WorkerSetup(config.image_size or DEFAULT_IMAGE_HW, config.horizon, config.torch_threads,
-                         str(out_dir / "videos"), config.video_scale, embeddings)
+    setup = _WorkerSetup(config.image_size or DEFAULT_IMAGE_HW, config.cameras, config.horizon,
+                         config.torch_threads, str(out_dir / "videos"), config.video_scale, embeddings)
     record = {"method": source.method, "run": source.run, "checkpoint": getattr(source, "checkpoint", None),
               "image_size": list(setup.image_size), "horizon": config.horizon}
     _check_resume(out_dir / "eval_config.json", record, bool(log_file.rows))

@@ -74,14 +74,17 @@ def _train_summary(args: argparse.Namespace) -> int:
     if not Path(args.metrics).is_file():
         raise FileNotFoundError(f"no training log at {args.metrics}: expected a run's metrics.csv")
     run_config = Path(args.metrics).with_name(RUN_CONFIG)
-    if run_config.is_file():  # the run's own record of what it trained with
-        config = json.loads(run_config.read_text())["config"]
+    record = json.loads(run_config.read_text()) if run_config.is_file() else {}  # the run's own record
+    if "batch_size" in record:  # the trainer's resolved batch (no torch import: a stage's ~4 s)
+        batch_size = int(record["batch_size"])
+    elif "config" in record:
+        batch_size = batch_size_of(record["config"])
     else:
         from roboagent_study.params import load_params
         from roboagent_study.training.train import config_from_params
 
-        config = config_from_params(load_params(args.params, args.scale), args.run)
-    csv_path, json_path = write_run_results(args.run, args.metrics, args.out, batch_size_of(config))
+        batch_size = batch_size_of(config_from_params(load_params(args.params, args.scale), args.run))
+    csv_path, json_path = write_run_results(args.run, args.metrics, args.out, batch_size)
     print(f"{args.run}: {csv_path}, {json_path}")
     return 0
 

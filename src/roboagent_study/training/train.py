@@ -23,8 +23,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-CONFIG_SECTIONS = ("policy", "trainer", "data")
 RUN_CONFIG = "run_config.json"
+CONFIG_SECTIONS = ("policy", "trainer", "data")
 
 
 def load_config_file(path: str | os.PathLike) -> dict[str, Any]:
@@ -91,7 +91,8 @@ def run_training(
         policy.load_state_dict(init["state_dict"])
     trainer = Trainer(policy, bundle.train, bundle.val, trainer_config, run_dir, resume=resume)
     if trainer.dist.main:
-        record = {"config": dict(config), "data_dir": None if data_dir is None else str(data_dir),
+        record = {"config": dict(config), "batch_size": trainer_config.batch_size,
+                  "data_dir": None if data_dir is None else str(data_dir),
                   "task_names": bundle.task_names, "n_train": len(bundle.train),
                   "n_val": 0 if bundle.val is None else len(bundle.val)}
         (Path(run_dir) / RUN_CONFIG).write_text(json.dumps(record, indent=2, default=str))
