@@ -19,10 +19,10 @@ $(STAMP): pyproject.toml
 setup: $(STAMP)
 
 test: $(STAMP)
-	$(VENV)/bin/python -m pytest -q --durations=15 $(PYTEST_ARGS)   # the slowest tests listed: the suite has a 15-minute budget
+	$(VENV)/bin/python -m pytest -q -n 2 --dist loadgroup --durations=15 $(PYTEST_ARGS)   # two processes (the smoke pipeline beside the rest); the slowest listed: a 15-minute budget
 
 test-fast: $(STAMP)
-	$(VENV)/bin/python -m pytest -q -m "not slow" $(PYTEST_ARGS)
+	$(VENV)/bin/python -m pytest -q -n 2 --dist loadgroup -m "not slow" $(PYTEST_ARGS)
 
 repro: $(STAMP)
 	. $(VENV)/bin/activate && dvc repro $(DVC_ARGS)

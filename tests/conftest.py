@@ -18,3 +18,13 @@ REFERENCE = REPO / "reference"  # the paper's facts, inside the repository (refe
 def released_sentences() -> set[str]:
     data = json.loads((REFERENCE / "released_text_embeddings.json").read_text())
     return {(d["text"] if isinstance(d, dict) else d).strip() for d in data["instructions"]}
+
+
+# The longest tests first: under `pytest -n 2` (make test) the smoke pipeline (about 10 minutes,
+# one xdist group) starts at once on one worker while the other runs the rest of the suite.
+FIRST = ("test_pipeline_smoke.py", "test_audit.py", "test_augmentation_notebook.py", "test_ddp.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    rank = {name: i for i, name in enumerate(FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(FIRST)))  # stable: the rest keep their order

@@ -15,6 +15,9 @@ from test_experiment_workflow import COMPARE  # the README's comparison
 
 REPO = Path(__file__).resolve().parents[1]
 
+# the whole pipeline (about 10 minutes); one xdist worker runs the module, so its fixture runs once
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("smoke_pipeline")]
+
 
 def _copy_repo(dst: Path) -> None:
     """The checkout as a clone has it: tracked and untracked files, the committed results and
@@ -138,7 +141,6 @@ def test_searches_record_their_choice_and_the_report_shows_it(smoke_run):
 # ---------------------------------------------------------------------------------------
 # Content checks (DVC already guarantees that declared outputs exist): the rows, verdicts and
 # figures the smoke evaluations should produce.
-pytestmark = pytest.mark.slow  # the whole pipeline: 6-15 minutes
 
 
 def _smoke_params(root):
