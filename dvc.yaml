@@ -388,6 +388,8 @@ stages:
       - results/tables/search.md: {cache: false}
       - results/tables/training_time.csv: {cache: false}
       - results/tables/training_time.md: {cache: false}
+      - results/tables/training_doublings.csv: {cache: false}
+      - results/tables/training_doublings.md: {cache: false}
 
   evaluation_report:                 # notebooks/04_evaluation.py
     cmd: roboagent-study notebook 04_evaluation

@@ -326,6 +326,7 @@ report:
   training_time: {"4": mt_act_4min, "10": mt_act_10min, final: mt_act}
   data_size: {}               # trajectory fraction -> eval (L1); the data-size runs are off by default (runs)
   time_budget_min: 180        # the issue's budget for the whole default study on 2 cores
+  target_success: 0.6         # the study's goal for MT-ACT at L1 on this machine (not a paper number)
   videos_per_level: 2         # rollout GIFs of the universal policy kept in git (results/videos), per level
   videos_max_mb: 5            # ... all together at most this size (downsized to fit)
 

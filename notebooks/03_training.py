@@ -64,5 +64,14 @@ save_and_show(study_figs.draw("training_time", {"training_time": sweep}), figure
               captions.caption_training_time(sweep, paper))
 sweep
 
+# %% [markdown]
+# ## What more training bought: each step of the sweep, paired on the episodes both evaluated
+
+# %%
+doublings = study.training_doublings(rows, config, training)
+save_table(doublings, tables / "training_doublings")
+show_markdown(captions.caption_training_doublings(doublings))
+doublings
+
 # %%
 outputs.check_written("03_training", out);

@@ -388,3 +388,29 @@ def test_budget_samples_of_old_metrics_come_from_the_steps():
     old = _training(a=(800, 60.0), b=(400, 20.0)).assign(samples=float("nan"), epochs_seen=float("nan"))
     t = study.budget_table(params, old).set_index("run")
     assert t.loc["a", "samples"] == 800 and t.loc["b", "samples"] == 400 and t.loc["a", "unequal"]
+
+
+def test_what_each_doubling_of_training_bought_is_paired_on_common_episodes():
+    cfg = report.ReportConfig.from_dict({**REPORT, "training_time": {2: "mt_act_2min", 4: "mt_act_4min",
+                                                                     "final": "mt_act"}, "target_success": 0.6})
+    rows = frame(episodes("mt_act_2min", "L1", "flap_open_oven", 1, n=5),
+                 episodes("mt_act_4min", "L1", "flap_open_oven", 2, n=5),
+                 [dict(r, run="mt_act") for r in episodes("mt_act", "L1", "flap_open_oven", 8)])
+    training = pd.DataFrame([{"run": "mt_act", "steps": 900, "epochs": 1, "samples": 28800, "epochs_seen": 0.5,
+                              "wall_s": 480.0, "best_val_loss": 0.3}])
+    t = study.training_doublings(rows, cfg, training)
+    assert list(zip(t["from_min"], t["to_min"], t["ratio"])) == [(2.0, 4.0, 2.0), (4.0, 8.0, 2.0)]
+    last = t.iloc[-1]
+    # paired on the 5 episodes the 4-minute weights were evaluated on: 2/5 -> 5/5
+    assert (last["episodes"], last["from_rate"], last["to_rate"]) == (5, 0.4, 1.0)
+    assert last["gain"] == pytest.approx(0.6) and last["ci_low"] < 0.6 < last["ci_high"]
+    main = study.main_by_level(rows, cfg)
+    text = "\n".join(report.target_lines(main, t, cfg))
+    # 8/10 at L1: the Wilson interval [49.0, 94.3] contains 60%
+    assert "against the target of 60%" in text and "**inconclusive**" in text
+    assert "4.0 -> 8.0 minutes (x2.0 the compute), changed L1 success by +60.0 points" in text
+    met = report.ReportConfig.from_dict({**REPORT, "target_success": 0.4})
+    assert "**met**" in "\n".join(report.target_lines(main, t, met))
+    assert report.target_lines(main, t, report.ReportConfig.from_dict(REPORT)) == []
+    with pytest.raises(ValueError, match=r"report.target_success must be a success rate in \(0, 1\]"):
+        report.ReportConfig.from_dict({**REPORT, "target_success": 60})

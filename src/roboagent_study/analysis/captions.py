@@ -97,6 +97,21 @@ def caption_training_time(table: pd.DataFrame, paper: Mapping[str, Any]) -> str:
                       f"only the final weights are evaluated, after {epochs} epochs.", ours)
 
 
+def caption_training_doublings(table: pd.DataFrame) -> str:
+    """``table``: ``study.training_doublings``."""
+    if table.empty:
+        ours = NONE_YET
+    else:
+        ours = "; ".join(f"{r.from_min:.2f} -> {r.to_min:.2f} min (x{r.ratio:.1f}): {100 * r.from_rate:.1f}% -> "
+                         f"{100 * r.to_rate:.1f}%, {100 * r.gain:+.1f} points [{100 * r.ci_low:+.1f}, "
+                         f"{100 * r.ci_high:+.1f}] on {r.episodes} episodes" for r in table.itertuples())
+    return _paragraph("What more training bought", "The change of L1 success between consecutive points of "
+                      "the training-time sweep, paired on the episodes both evaluated (Newcombe's 95% "
+                      "interval); the last step is the measured basis for what the next doubling of "
+                      "compute would buy.", "the paper trains every policy to 2,000 epochs and does not "
+                      "report success against compute.", ours + ".")
+
+
 # --------------------------------------------------------------------------------------
 # 04 evaluation
 def caption_l1(main: pd.DataFrame, paper: Mapping[str, Any]) -> str:

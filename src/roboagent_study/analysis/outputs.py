@@ -16,7 +16,7 @@ TABLE_FORMATS = ("csv", "md")
 NOTEBOOK_OUTPUTS: dict[str, dict[str, tuple[str, ...]]] = {
     "03_training": {
         "figures": ("training_curves", "training_time"),
-        "tables": ("training_times", "budgets", "hyperparameters", "search", "training_time"),
+        "tables": ("training_times", "budgets", "hyperparameters", "search", "training_time", "training_doublings"),
     },
     "04_evaluation": {
         "figures": ("l1_comparison", "levels_l1_l3", "l4", "activities_by_level", "skills", "universal_per_task",

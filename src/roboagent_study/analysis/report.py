@@ -62,6 +62,9 @@ class ReportConfig:
         (beyond the paper).
     roles: role -> eval for the claims' named methods (default ``DEFAULT_ROLES``: each role is
         the eval of the same name); a role whose eval is absent makes its checks "not evaluated".
+    target_success: the study's own goal for the universal policy (role ``mt_act``) at L1, a
+        rate in (0, 1] (not a paper number): the report says whether its interval clears it and
+        what the last doubling of training bought (``study.training_doublings``); None: no target.
     time_budget_min: the whole study's time budget at this scale (minutes), which the report
         holds the sum of the measured stages against; None: no budget.
     seeds: eval -> the evals of the same run's other training seeds (``runs.<run>.seeds``), on
@@ -87,6 +90,7 @@ class ReportConfig:
     data_size: dict[str, str] = field(default_factory=dict)
     roles: dict[str, str] = field(default_factory=lambda: dict(DEFAULT_ROLES))
     time_budget_min: float | None = None
+    target_success: float | None = None
     seeds: dict[str, list[str]] = field(default_factory=dict)
     videos_per_level: int = 2
     videos_max_mb: float = 5.0
@@ -114,6 +118,11 @@ class ReportConfig:
                                                  or self.time_budget_min <= 0):
             raise ValueError(f"report.time_budget_min must be a positive number of minutes or null, "
                              f"got {self.time_budget_min!r}")
+        if self.target_success is not None and (isinstance(self.target_success, bool)
+                                                or not isinstance(self.target_success, (int, float))
+                                                or not 0 < self.target_success <= 1):
+            raise ValueError(f"report.target_success must be a success rate in (0, 1] or null, "
+                             f"got {self.target_success!r}")
         self.main = {str(k): str(v) for k, v in dict(self.main or {}).items()}
         abl = {}
         for name, variants in dict(self.ablations or {}).items():
@@ -266,6 +275,37 @@ def _budget_lines(table: pd.DataFrame | None, budget_min: float | None) -> list[
              "records (process start-up, DVC's hashing and the stages whose time is not logged)."), ""]
 
 
+def target_lines(main: pd.DataFrame | None, doublings: pd.DataFrame | None, cfg: ReportConfig,
+                 level: str = "L1") -> list[str]:
+    """REPORT.md's section on the universal policy against ``cfg.target_success``: met when the
+    whole 95% interval is at or above it, not met when it is below, else inconclusive; then
+    what the last step of the training-time sweep bought, the measured basis for the next."""
+    if cfg.target_success is None:
+        return []
+    target, ev = float(cfg.target_success), cfg.roles["mt_act"]
+    L = ["## The universal policy against the study's target", ""]
+    row = main[(main["eval"] == ev) & (main["level"] == level)] if main is not None and len(main) else pd.DataFrame()
+    if row.empty or not int(row.iloc[0]["n"]):
+        return [*L, f"_{NOT_EVALUATED}_: no {level} episodes of `{ev}`.", ""]
+    r = row.iloc[0]
+    rate = Rate(int(r["n"]), int(r["successes"]), float(r["success_rate"]), float(r["ci_low"]), float(r["ci_high"]))
+    verdict = "met" if rate.lo >= target else "not met" if rate.hi < target else "inconclusive"
+    why = {"met": "the whole interval is at or above it", "not met": "the whole interval is below it",
+           "inconclusive": "the interval contains it"}[verdict]
+    L += [f"`{ev}` at {level}: {fmt(rate)} against the target of {100 * target:.0f}% (the study's goal, not the "
+          f"paper's number): **{verdict}** ({why}).", ""]
+    if doublings is None or doublings.empty:
+        return [*L, "No training-time sweep was evaluated: what more compute would buy is not measured.", ""]
+    d = doublings.iloc[-1]
+    L += [f"The last step of the training-time sweep, {d['from_min']:.1f} -> {d['to_min']:.1f} minutes "
+          f"(x{d['ratio']:.1f} the compute), changed {level} success by {100 * d['gain']:+.1f} points "
+          f"[{100 * d['ci_low']:+.1f}, {100 * d['ci_high']:+.1f}] on the {int(d['episodes'])} episodes both "
+          f"evaluated ({100 * d['from_rate']:.1f}% -> {100 * d['to_rate']:.1f}%). That is the measured basis for "
+          "what the next doubling of training would buy; success against training time is in the table "
+          "\"Success against training time\" below.", ""]
+    return L
+
+
 def _first_sentence(rule: str) -> str:
     return rule.split(". ")[0].rstrip(".") + "."
 
@@ -342,6 +382,7 @@ def render_report(tables: Mapping[str, pd.DataFrame], verdicts: Sequence[Verdict
            "activities is evaluated once, so it has one number in both."), "",
           _md(_universal_md(tables["universal_per_task"])),
           "### Ablations", "", _md(_ablation_md(tables["ablations"]))]
+    L += target_lines(tables.get("main_by_level"), tables.get("training_doublings"), cfg)
     L += ["## Beyond the paper", "",
           "### Whole activities played in one episode", "", _md(_whole_md(tables.get("whole_activities"))),
           "### Success against training time (L1)", "", _md(_sweep_md(tables.get("training_time"), "minutes")),

@@ -556,6 +556,33 @@ def sweep_table(rows: pd.DataFrame, cfg: ReportConfig, name: str, level: str = "
     return pd.concat(parts, ignore_index=True)[cols].sort_values("value", kind="stable").reset_index(drop=True)
 
 
+DOUBLING_COLUMNS = ("from_min", "to_min", "ratio", "from_eval", "to_eval", "episodes", "from_rate", "to_rate",
+                    "gain", "ci_low", "ci_high")
+
+
+def training_doublings(rows: pd.DataFrame, cfg: ReportConfig, training: pd.DataFrame | None = None,
+                       level: str = "L1") -> pd.DataFrame:
+    """What more training bought: for each step of the training-time sweep (one run's weights
+    at increasing minutes), the change of ``level`` success from one point to the next, paired
+    on the episodes both evaluated, with Newcombe's 95% interval (``stats.difference``). The
+    last row (e.g. half the run -> the whole run, a doubling) is the measured basis for what the
+    next doubling of compute would buy."""
+    from .stats import difference
+
+    sweep = sweep_table(rows, cfg, "training_time", level=level, training=training)
+    sweep = sweep[sweep["value"].notna()].sort_values("value", kind="stable").reset_index(drop=True)
+    at = rows[rows["level"] == level] if len(rows) else rows
+    recs = []
+    for a, b in zip(sweep.itertuples(), sweep.iloc[1:].itertuples()):
+        d = difference(at[at["eval"] == b.eval], at[at["eval"] == a.eval])
+        if d is None:
+            continue
+        recs.append({"from_min": a.value, "to_min": b.value, "ratio": b.value / a.value if a.value else float("nan"),
+                     "from_eval": a.eval, "to_eval": b.eval, "episodes": d.a.n, "from_rate": d.b.rate,
+                     "to_rate": d.a.rate, "gain": d.diff, "ci_low": d.lo, "ci_high": d.hi})
+    return pd.DataFrame(recs, columns=list(DOUBLING_COLUMNS))
+
+
 def seed_table(rows: pd.DataFrame, cfg: ReportConfig) -> pd.DataFrame:
     """Per eval with other training seeds (``cfg.seeds``) and level: every seed's success rate on
     the same episodes, and their spread (``stats.seed_spread``)."""
@@ -659,6 +686,7 @@ def study_tables(rows: pd.DataFrame, cfg: ReportConfig, paper: Mapping[str, Any]
         "heat_soup": heat_soup_table(rows, cfg),
         "universal_per_task": universal_per_task(rows, cfg, paper.get("universal_per_task") or {}),
         "training_time": sweep_table(rows, cfg, "training_time", training=training),
+        "training_doublings": training_doublings(rows, cfg, training),
         "seeds": seed_table(rows, cfg),
         "data_size": sweep_table(rows, cfg, "data_size"),
         "whole_activities": whole_activities(rows),
