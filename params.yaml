@@ -169,31 +169,32 @@ task_sets:
 # or `minutes` (wall time on this machine). The report tables each run's samples, epochs, steps and
 # minutes and flags a group whose runs did not get the same.
 budgets:
-  # MT-ACT ~45 samples/s on 2 cores, VIL / CACTI ~130, RT-1 / BeT ~55: 40k samples (5,000 steps, as
-  # much as MT-ACT's 16 min gave before) are ~15 / 5 / 12 min a run, ~65 min for the six
+  # MT-ACT ~90 samples/s on 2 cores in bf16 at batch 32: 40k samples (1,250 steps) are ~8 min a run
   main: {samples: 40000}
-  ablation: {samples: 5600}      # ~2 min of MT-ACT on the 8 ablation tasks (700 steps)
-  heat_soup: {samples: 4000}     # single-task ACT per task and the one policy for the activity (500 steps)
-  plasticity: {samples: 4800}    # fine-tuning vs the new task's single-task policy (600 steps)
+  ablation: {samples: 14400}     # ~3 min of MT-ACT on the 8 ablation tasks (450 steps): the recipe comparison's
+  heat_soup: {samples: 8000}     # single-task ACT per task and the one policy for the activity (250 steps)
+  plasticity: {samples: 8000}    # fine-tuning vs the new task's single-task policy (250 steps)
 
 # Training runs (DVC stage train@<run>): a policy of `policies` plus overrides of its params, the
 # trainer and the training data; `budget` names its group's budget (above); `seeds: [0, 1, 2]`
 # trains one run per seed (the first in runs/<run>, the others in runs/<run>/seed<k>; evaluate
 # them with an eval of `checkpoint: seed<k>/best.pt` and list them in `report.seeds`).
 runs:
-  # the universal policy; its snapshots (the training-time sweep) must fall inside its ~15 min run
-  mt_act: {policy: mt_act, budget: main, trainer: {snapshot_minutes: [4, 10]}}
-  mt_act_noaug: {policy: mt_act, budget: main, data: {augmented_copies: 0}}
+  # the universal policy; its snapshots (the training-time sweep: 2 -> 4 -> ~8 min, two doublings) must fall
+  # inside its ~8 min run. MT-ACT's learning rate: 5e-4 against the trainer's 2e-4 and stem_maxpool off, each
+  # trained 9 min side by side on the 8 ablation tasks' demonstrations: L1 18/40 against 4/40 and 0/40
+  # (notes in results/benchmarks/NOTE.md); every MT-ACT and single-task ACT run takes it (&act_trainer)
+  mt_act: {policy: mt_act, budget: main, trainer: {lr: 5.0e-4, snapshot_minutes: [2, 4]}}
+  mt_act_noaug: {policy: mt_act, budget: main, data: {augmented_copies: 0}, trainer: &act_trainer {lr: 5.0e-4}}
   # baselines (paper: VIL and RT-1 without augmentation, CACTI with its scene augmentations)
   vil: {policy: vil, budget: main, data: {augmented_copies: 0}, trainer: {lr: 3.0e-4}}
   cacti: {policy: cacti, budget: main, trainer: {lr: 3.0e-4}}
   rt1: {policy: rt1, budget: main, data: {augmented_copies: 0}}
   bet: {policy: bet, budget: main, data: {augmented_copies: 0}}
-  # ablations, on the 8 ablation tasks at one short budget (abl_base: chunk 20, FiLM, 2 copies). A short
-  # run needs a faster start: lr 3e-4 with 50 warm-up steps reached validation loss 0.316 against
-  # 0.373 for the long runs' 1e-4 / 200.
+  # ablations, on the 8 ablation tasks at one short budget (abl_base: chunk 20, FiLM, 2 copies), with
+  # MT-ACT's recipe (the one compared on these tasks at about this budget)
   abl_base: &abl {policy: mt_act, budget: ablation, data: &abl_data {tasks: [$ablation]},
-                  trainer: &abl_trainer {lr: 3.0e-4, warmup_steps: 50}}
+                  trainer: &abl_trainer {lr: 5.0e-4}}
   # the other ablations: abl_base's recipe with one change each. Nested sections merge (`{<<: *abl_data}`)
   # rather than alias: `dvc exp run -S` writes every run's values back, and a shared one would be overwritten
   abl_film_off: {<<: *abl, params: {film: false}, data: {<<: *abl_data}, trainer: {<<: *abl_trainer}}
@@ -207,18 +208,22 @@ runs:
   # with an eval `abl_frac25: {run: abl_frac25, levels: [L1], tasks: [$ablation], episodes: 5}` and
   # `report.data_size: {0.25: abl_frac25, 1.0: abl_aug0}`.
   # single vs multi-task on Heat Soup: one single-task ACT per task, one policy for the activity
-  sta_flap_open_oven: {policy: single_task_act, budget: heat_soup, data: {tasks: [flap_open_oven]}}
-  sta_pick_bowl_table: {policy: single_task_act, budget: heat_soup, data: {tasks: [pick_bowl_table]}}
-  sta_slide_in_bowl: {policy: single_task_act, budget: heat_soup, data: {tasks: [slide_in_bowl]}}
-  sta_flap_close_oven: {policy: single_task_act, budget: heat_soup, data: {tasks: [flap_close_oven]}}
+  sta_flap_open_oven: {policy: single_task_act, budget: heat_soup, data: {tasks: [flap_open_oven]},
+                      trainer: {<<: *act_trainer}}
+  sta_pick_bowl_table: {policy: single_task_act, budget: heat_soup, data: {tasks: [pick_bowl_table]},
+                       trainer: {<<: *act_trainer}}
+  sta_slide_in_bowl: {policy: single_task_act, budget: heat_soup, data: {tasks: [slide_in_bowl]},
+                     trainer: {<<: *act_trainer}}
+  sta_flap_close_oven: {policy: single_task_act, budget: heat_soup, data: {tasks: [flap_close_oven]},
+                       trainer: {<<: *act_trainer}}
   # (the Heat Soup activity's tasks, $heat_soup of the evals: training knows params.yaml's task_sets only)
-  heat_soup_multi: {policy: mt_act, budget: heat_soup,
+  heat_soup_multi: {policy: mt_act, budget: heat_soup, trainer: {<<: *act_trainer},
                     data: {tasks: [flap_open_oven, pick_bowl_table, slide_in_bowl, flap_close_oven]}}
 
 # Runs on the plasticity task's data (DVC stage train_plasticity@<run>).
 plasticity_runs:
   # a single-task policy on the augmented new-task data only
-  sta_place_toast_oven: {policy: single_task_act, budget: plasticity,
+  sta_place_toast_oven: {policy: single_task_act, budget: plasticity, trainer: {<<: *act_trainer},
                          data: {dirs: [data/plasticity, data/plasticity_aug]}}
 
 # Runs that start from another run's weights and normalisation (DVC stage finetune@<run>).
@@ -268,14 +273,15 @@ evals:
   cacti: {run: cacti, tasks_by_level: {<<: *main_l2}}
   rt1: {run: rt1, tasks_by_level: {<<: *main_l2}}
   bet: {run: bet, tasks_by_level: {<<: *main_l2}}
-  # success against training time: the universal policy's weights after 4 and 10 of its 16 minutes
+  # success against training time: the universal policy's weights after 2 and 4 of its ~8 minutes
+  mt_act_2min: {run: mt_act, checkpoint: snapshot_2min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
   mt_act_4min: {run: mt_act, checkpoint: snapshot_4min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
-  mt_act_10min: {run: mt_act, checkpoint: snapshot_10min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
   mt_act_robustness: {run: mt_act, levels: [L1], tasks: [$heat_soup], episodes: 5,
                       conditions: [none, blocked_1, blocked_2, blocked_3, perturbed], videos_per_level: 1}
   mt_act_activities: {run: mt_act, levels: [L1], tasks: [], activities: all, episodes: 5, videos_per_level: 1}
-  # the ablations: the 8 ablation tasks at L1 / L2 and the held-out tasks at L3, 5 episodes each
-  abl_base: &abl_eval {run: abl_base, levels: [L1, L2, L3], tasks: [$ablation, $L3], episodes: 5,
+  # the ablations: the 8 ablation tasks at L1 / L2 and the held-out tasks at L3, 10 episodes each: 80 a
+  # level detect about 20 points (the paper's chunk-40 drop); FiLM's 5-10 would need 700-1,500 a level
+  abl_base: &abl_eval {run: abl_base, levels: [L1, L2, L3], tasks: [$ablation, $L3], episodes: 10,
                        videos_per_level: 0}
   abl_film_off: {<<: *abl_eval, run: abl_film_off}
   abl_chunk10: {<<: *abl_eval, run: abl_chunk10}
@@ -323,7 +329,7 @@ report:
   hyperparameter_runs: [mt_act, rt1]
   # minutes -> eval (L1); final: the run's measured minutes. Keys are strings: DVC sorts a params
   # section's keys, and numbers and words do not sort together.
-  training_time: {"4": mt_act_4min, "10": mt_act_10min, final: mt_act}
+  training_time: {"2": mt_act_2min, "4": mt_act_4min, final: mt_act}
   data_size: {}               # trajectory fraction -> eval (L1); the data-size runs are off by default (runs)
   time_budget_min: 180        # the issue's budget for the whole default study on 2 cores
   target_success: 0.6         # the study's goal for MT-ACT at L1 on this machine (not a paper number)
@@ -368,8 +374,8 @@ profiles:
       abl_aug1: {episodes: 1}
       abl_frac25: {episodes: 1}     # the optional data-size runs (see runs)
       abl_frac50: {episodes: 1}
-      mt_act_4min: {episodes: 1, checkpoint: snapshot_1e-06min.pt}
-      mt_act_10min: {episodes: 1, checkpoint: snapshot_2e-06min.pt}
+      mt_act_2min: {episodes: 1, checkpoint: snapshot_1e-06min.pt}
+      mt_act_4min: {episodes: 1, checkpoint: snapshot_2e-06min.pt}
     policies:
       mt_act: {image_hw: [40, 72], backbone_widths: [8, 8, 16, 16], dim_model: 32, dim_feedforward: 64,
                n_heads: 2, n_encoder_layers: 1, n_decoder_layers: 1, n_vae_encoder_layers: 1}
@@ -420,7 +426,9 @@ profiles:
     # for BeT, which the paper searched over the same grid. Only the runs that set their own learning rate,
     # warm-up or batch are listed (tests/test_profiles.py checks every run's rate and batch at this scale).
     runs:
-      vil: {trainer: &paper_act {lr: 1.0e-5, batch_size: 8, warmup_steps: 0}}
+      mt_act: {trainer: &paper_act {lr: 1.0e-5, batch_size: 8, warmup_steps: 0}}
+      mt_act_noaug: {trainer: {<<: *paper_act}}
+      vil: {trainer: {<<: *paper_act}}
       cacti: {trainer: {<<: *paper_act}}
       rt1: {trainer: &paper_rt1 {lr: 1.0e-4, batch_size: 64, warmup_steps: 0}}
       bet: {trainer: {<<: *paper_rt1}}
@@ -430,7 +438,13 @@ profiles:
       abl_chunk40: {trainer: {<<: *paper_act}}
       abl_aug0: {trainer: {<<: *paper_act}}
       abl_aug1: {trainer: {<<: *paper_act}}
-    plasticity_runs: {}       # (none sets its own)
+      sta_flap_open_oven: {trainer: {<<: *paper_act}}
+      sta_pick_bowl_table: {trainer: {<<: *paper_act}}
+      sta_slide_in_bowl: {trainer: {<<: *paper_act}}
+      sta_flap_close_oven: {trainer: {<<: *paper_act}}
+      heat_soup_multi: {trainer: {<<: *paper_act}}
+    plasticity_runs:
+      sta_place_toast_oven: {trainer: {<<: *paper_act}}
     finetune_runs:
       mt_act_plastic: {trainer: {<<: *paper_act}}
     collect:

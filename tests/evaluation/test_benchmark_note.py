@@ -58,3 +58,26 @@ def test_bad_files_are_named(folder):
         render_note(folder)
     with pytest.raises(ValueError, match="'later'"):
         eval_speed_record([("x", "later", folder / "b1")], "")
+
+
+def test_a_recipe_comparison_is_built_from_runs_and_evaluations_and_rendered(tmp_path):
+    from roboagent_study.evaluation.benchmark_note import recipe_record, render_note
+
+    variants = []
+    for name, lr, wins in (("lr 2e-4", 2e-4, 4), ("lr 5e-4", 5e-4, 18)):
+        run, ev = tmp_path / "runs" / name, tmp_path / "eval" / name
+        run.mkdir(parents=True), ev.mkdir(parents=True)
+        (run / "run_config.json").write_text(json.dumps({"config": {
+            "trainer": {"precision": "auto", "batch_size": 32, "lr": lr, "warmup_steps": 100},
+            "policy": {"name": "mt_act", "params": {}}}}))
+        (run / "metrics.csv").write_text("epoch,step,val_loss,samples\n1,250,,8000\n2,458,0.24,14614\n")
+        (ev / "episodes.csv").write_text("level,success\n" + "".join(f"L1,{int(i < wins)}\n" for i in range(40)))
+        variants.append((name, run, ev))
+    record = recipe_record(variants, "MT-ACT's learning rate", "side by side, 9 minutes each")
+    assert record["recipes"]["lr 5e-4"]["l1_success"] == 18 / 40 and record["recipes"]["lr 2e-4"]["steps"] == 458
+    out = tmp_path / "bench"
+    out.mkdir()
+    (out / "recipe_mt_act_lr.json").write_text(json.dumps(record))
+    text = render_note(out)
+    assert "## MT-ACT's learning rate (`recipe_mt_act_lr.json`)" in text
+    assert "| lr 5e-4 | auto, batch 32, lr 0.0005, warm-up 100 | 458 | 14,614 | 0.240 | 18/40 [" in text

@@ -129,7 +129,7 @@ def loader_section(path: Path) -> list[str]:
 def recipe_section(path: Path) -> list[str]:
     r = _load(path)
     _need(r, ("recipes",), path)
-    out = ["## Recipe chosen by evidence (`recipe_comparison.json`)", "", r.get("design", ""), "",
+    out = [f"## {r.get('title', 'Recipe chosen by evidence')} (`{path.name}`)", "", r.get("design", ""), "",
            "| recipe | trainer | steps | samples seen | final validation loss | L1 success (95% Wilson) |",
            "|---|---|---|---|---|---|"]
     for name, rec in r["recipes"].items():
@@ -157,13 +157,41 @@ def render_note(folder: str | Path) -> str:
         parts += training_section(training)
     if (folder / "loader.json").exists():
         parts += loader_section(folder / "loader.json")
-    if (folder / "recipe_comparison.json").exists():
-        parts += recipe_section(folder / "recipe_comparison.json")
+    for path in sorted(folder.glob("recipe_*.json")):
+        parts += recipe_section(path)
     if sim:
         parts += sim_section(sim)
     if (folder / "eval_speed.json").exists():
         parts += eval_speed_section(folder / "eval_speed.json")
     return "\n".join(parts).rstrip() + "\n"
+
+
+def recipe_record(variants: Sequence[tuple[str, str | Path, str | Path]], title: str, design: str) -> dict[str, Any]:
+    """A ``recipe_*.json`` from (name, training run folder, evaluation folder) triples: each run's
+    trainer (``run_config.json``), steps, samples and last validation loss (``metrics.csv``), and
+    the L1 success of its evaluation's ``episodes.csv`` with the 95% Wilson interval."""
+    import csv
+
+    from .metrics import wilson_interval
+
+    recipes = {}
+    for name, run, ev in variants:
+        run, ev = Path(run), Path(ev)
+        config = _load(run / "run_config.json")["config"]
+        with open(run / "metrics.csv", newline="") as f:
+            log = list(csv.DictReader(f))
+        if not log:
+            raise ValueError(f"{run / 'metrics.csv'} has no rows")
+        val = [float(r["val_loss"]) for r in log if r.get("val_loss")]
+        with open(ev / "episodes.csv", newline="") as f:
+            rows = [r for r in csv.DictReader(f) if r["level"] == "L1"]
+        wins = sum(int(r["success"]) for r in rows)
+        recipes[name] = {"trainer": config["trainer"], "policy": config["policy"]["params"],
+                         "steps": int(log[-1]["step"]), "samples_seen": int(float(log[-1]["samples"])),
+                         "final_val_loss": val[-1] if val else float("nan"), "l1_episodes": len(rows),
+                         "l1_success": wins / len(rows) if rows else float("nan"),
+                         "l1_wilson95": list(wilson_interval(wins, len(rows)))}
+    return {"title": title, "design": design, "recipes": recipes}
 
 
 def eval_speed_record(runs: Sequence[tuple[str, str, str | Path]], design: str) -> dict[str, Any]:
