@@ -24,8 +24,13 @@ test: $(STAMP)
 test-fast: $(STAMP)
 	$(VENV)/bin/python -m pytest -q -n 2 --dist loadgroup -m "not slow" $(PYTEST_ARGS)
 
+# each call's wall clock is appended to results/repro_calls.csv (start, end, seconds, exit status, arguments):
+# a study that spans sittings sums its calls from there
 repro: $(STAMP)
-	. $(VENV)/bin/activate && dvc repro $(DVC_ARGS)
+	@test -f results/repro_calls.csv || echo "start_utc,end_utc,wall_s,rc,args" > results/repro_calls.csv
+	@start=$$(date -u +%FT%TZ); t0=$$(date +%s); rc=0; \
+	. $(VENV)/bin/activate && dvc repro $(DVC_ARGS) || rc=$$?; \
+	echo "$$start,$$(date -u +%FT%TZ),$$(( $$(date +%s) - t0 )),$$rc,$(DVC_ARGS)" >> results/repro_calls.csv; exit $$rc
 
 # notebooks/*.py open as notebooks; kernels start at the repo root; executed copies: build/notebooks/
 lab: $(STAMP)
