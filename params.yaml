@@ -364,14 +364,14 @@ profiles:
     searches:                 # two points each: the smoke run checks the plumbing
       rt1: {grid: {policy.n_bins: [16, 32]}, trainer: {max_steps: 2}}
       bet: {grid: {policy.n_clusters: [4, 8]}, trainer: {max_steps: 2}}
-    evals:                    # one episode each (the specs' own counts are for the real scales)
-      mt_act_robustness: {episodes: 1}
-      abl_base: {episodes: 1}
-      abl_film_off: {episodes: 1}
-      abl_chunk10: {episodes: 1}
-      abl_chunk40: {episodes: 1}
-      abl_aug0: {episodes: 1}
-      abl_aug1: {episodes: 1}
+    evals:                    # one episode each (the specs' own counts are for the real scales), fewer tasks
+      mt_act_robustness: {episodes: 1, tasks: [flap_open_oven]}
+      abl_base: &smoke_abl {episodes: 1, tasks: [$ablation, pick_banana_drawer]}   # one held-out task at L3
+      abl_film_off: {<<: *smoke_abl}
+      abl_chunk10: {<<: *smoke_abl}
+      abl_chunk40: {<<: *smoke_abl}
+      abl_aug0: {<<: *smoke_abl}
+      abl_aug1: {<<: *smoke_abl}
       abl_frac25: {episodes: 1}     # the optional data-size runs (see runs)
       abl_frac50: {episodes: 1}
       mt_act_2min: {episodes: 1, checkpoint: snapshot_1e-06min.pt}
@@ -389,7 +389,7 @@ profiles:
             dim_feedforward: 64, n_layers: 1, n_bins: 32}
       bet: {image_hw: [40, 72], obs_history: 2, backbone_widths: [8, 8, 16, 16], dim_model: 32, n_heads: 2,
             dim_feedforward: 64, n_layers: 1, n_clusters: 8}
-    trainer: {max_steps: 6, time_budget_min: 2, warmup_steps: 0}
+    trainer: {max_steps: 6, time_budget_min: 2, warmup_steps: 0, num_threads: 1}   # tiny models; tests run beside
     evaluation:
       levels: [L1]
       episodes: 1

@@ -28,3 +28,10 @@ FIRST = ("test_pipeline_smoke.py", "test_audit.py", "test_augmentation_notebook.
 def pytest_collection_modifyitems(config, items):
     rank = {name: i for i, name in enumerate(FIRST)}
     items.sort(key=lambda item: rank.get(item.path.name, len(FIRST)))  # stable: the rest keep their order
+
+
+def pytest_runtest_setup(item):
+    """Under xdist, a worker running any other test lowers its priority (once: niceness only rises),
+    so the smoke pipeline, the suite's longest path, gets the CPU when both want it."""
+    if os.environ.get("PYTEST_XDIST_WORKER") and item.path.name != FIRST[0] and os.nice(0) < 10:
+        os.nice(10 - os.nice(0))
