@@ -169,22 +169,23 @@ task_sets:
 # or `minutes` (wall time on this machine). The report tables each run's samples, epochs, steps and
 # minutes and flags a group whose runs did not get the same.
 budgets:
-  # MT-ACT ~90 samples/s on 2 cores in bf16 at batch 32: 40k samples (1,250 steps) are ~8 min a run
-  main: {samples: 40000}
-  ablation: {samples: 14400}     # ~3 min of MT-ACT on the 8 ablation tasks (450 steps): the recipe comparison's
-  heat_soup: {samples: 8000}     # single-task ACT per task and the one policy for the activity (250 steps)
-  plasticity: {samples: 8000}    # fine-tuning vs the new task's single-task policy (250 steps)
+  # MT-ACT trains ~44 samples/s on the 2 cores with the real data (bf16, batch 32; the benchmark's random
+  # batches: ~90): 30k samples (940 steps) are ~11.5 min a run. The budgets fit the 180-minute study.
+  main: {samples: 30000}
+  ablation: {samples: 8000}      # ~3 min of MT-ACT on the 8 ablation tasks (250 steps)
+  heat_soup: {samples: 4800}     # single-task ACT per task and the one policy for the activity (150 steps)
+  plasticity: {samples: 4800}    # fine-tuning vs the new task's single-task policy (150 steps)
 
 # Training runs (DVC stage train@<run>): a policy of `policies` plus overrides of its params, the
 # trainer and the training data; `budget` names its group's budget (above); `seeds: [0, 1, 2]`
 # trains one run per seed (the first in runs/<run>, the others in runs/<run>/seed<k>; evaluate
 # them with an eval of `checkpoint: seed<k>/best.pt` and list them in `report.seeds`).
 runs:
-  # the universal policy; its snapshots (the training-time sweep: 2 -> 4 -> ~8 min, two doublings) must fall
-  # inside its ~8 min run. MT-ACT's learning rate: 5e-4 against the trainer's 2e-4 and stem_maxpool off, each
+  # the universal policy; its snapshots (the training-time sweep: 3 -> 6 -> ~11.5 min, two doublings) must
+  # fall inside its run. MT-ACT's learning rate: 5e-4 against the trainer's 2e-4 and stem_maxpool off, each
   # trained 9 min side by side on the 8 ablation tasks' demonstrations: L1 18/40 against 4/40 and 0/40
   # (notes in results/benchmarks/NOTE.md); every MT-ACT and single-task ACT run takes it (&act_trainer)
-  mt_act: {policy: mt_act, budget: main, trainer: {lr: 5.0e-4, snapshot_minutes: [2, 4]}}
+  mt_act: {policy: mt_act, budget: main, trainer: {lr: 5.0e-4, snapshot_minutes: [3, 6]}}
   mt_act_noaug: {policy: mt_act, budget: main, data: {augmented_copies: 0}, trainer: &act_trainer {lr: 5.0e-4}}
   # baselines (paper: VIL and RT-1 without augmentation, CACTI with its scene augmentations)
   vil: {policy: vil, budget: main, data: {augmented_copies: 0}, trainer: {lr: 3.0e-4}}
@@ -250,9 +251,9 @@ plasticity:
 # the report puts what the search chose beside it (results/search/<name>.json).
 searches:
   rt1: {run: rt1, grid: paper, data: {dirs: [data/roboset_sim], tasks: [$ablation]},
-        trainer: {max_steps: 40, time_budget_min: null, warmup_steps: 0}}
+        trainer: {max_steps: 40, time_budget_min: null, warmup_steps: 0, batch_size: 8}}
   bet: {run: bet, grid: paper, data: {dirs: [data/roboset_sim], tasks: [$ablation]},
-        trainer: {max_steps: 40, time_budget_min: null, warmup_steps: 0}}
+        trainer: {max_steps: 40, time_budget_min: null, warmup_steps: 0, batch_size: 8}}
 
 # Rollouts (evaluation/config.py: EvalConfig documents each field).
 evaluation:
@@ -269,19 +270,21 @@ evaluation:
 evals:
   mt_act: {run: mt_act, tasks_by_level: &main_l2 {L2: [$l2_main]}}
   mt_act_noaug: {run: mt_act_noaug, tasks_by_level: {<<: *main_l2}}
-  vil: {run: vil, tasks_by_level: {<<: *main_l2}}
-  cacti: {run: cacti, tasks_by_level: {<<: *main_l2}}
-  rt1: {run: rt1, tasks_by_level: {<<: *main_l2}}
-  bet: {run: bet, tasks_by_level: {<<: *main_l2}}
-  # success against training time: the universal policy's weights after 2 and 4 of its ~8 minutes
-  mt_act_2min: {run: mt_act, checkpoint: snapshot_2min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
-  mt_act_4min: {run: mt_act, checkpoint: snapshot_4min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
+  # the baselines on the first 5 of MT-ACT's 10 episodes of every task (the study's time budget): the
+  # comparisons pair them on those episodes
+  vil: {run: vil, tasks_by_level: {<<: *main_l2}, episodes: 5}
+  cacti: {run: cacti, tasks_by_level: {<<: *main_l2}, episodes: 5}
+  rt1: {run: rt1, tasks_by_level: {<<: *main_l2}, episodes: 5}
+  bet: {run: bet, tasks_by_level: {<<: *main_l2}, episodes: 5}
+  # success against training time: the universal policy's weights after 3 and 6 of its ~11.5 minutes
+  mt_act_3min: {run: mt_act, checkpoint: snapshot_3min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
+  mt_act_6min: {run: mt_act, checkpoint: snapshot_6min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
   mt_act_robustness: {run: mt_act, levels: [L1], tasks: [$heat_soup], episodes: 5,
                       conditions: [none, blocked_1, blocked_2, blocked_3, perturbed], videos_per_level: 1}
   mt_act_activities: {run: mt_act, levels: [L1], tasks: [], activities: all, episodes: 5, videos_per_level: 1}
-  # the ablations: the 8 ablation tasks at L1 / L2 and the held-out tasks at L3, 10 episodes each: 80 a
-  # level detect about 20 points (the paper's chunk-40 drop); FiLM's 5-10 would need 700-1,500 a level
-  abl_base: &abl_eval {run: abl_base, levels: [L1, L2, L3], tasks: [$ablation, $L3], episodes: 10,
+  # the ablations: the 8 ablation tasks at L1 / L2 and the held-out tasks at L3, 5 episodes each (40 a level
+  # detect about 30 points; FiLM's 5-10 would need 700-1,500 a level: beyond this study's budget)
+  abl_base: &abl_eval {run: abl_base, levels: [L1, L2, L3], tasks: [$ablation, $L3], episodes: 5,
                        videos_per_level: 0}
   abl_film_off: {<<: *abl_eval, run: abl_film_off}
   abl_chunk10: {<<: *abl_eval, run: abl_chunk10}
@@ -296,8 +299,8 @@ evals:
   plastic_new_task: {run: mt_act_plastic, levels: [L1, L2, L3], tasks: [place_toast_oven], videos_per_level: 1}
   plastic_single: {run: sta_place_toast_oven, levels: [L1, L2, L3], tasks: [place_toast_oven], videos_per_level: 0}
   plastic_activities: {run: mt_act_plastic, levels: [L1], tasks: [], activities: all, episodes: 5, videos_per_level: 0}
-  # the 38 original tasks after fine-tuning, on mt_act's L1 episodes (~6 min)
-  plastic_original: {run: mt_act_plastic, levels: [L1], videos_per_level: 0}
+  # the 38 original tasks after fine-tuning, on the first 5 of mt_act's L1 episodes of each
+  plastic_original: {run: mt_act_plastic, levels: [L1], episodes: 5, videos_per_level: 0}
 
 # The task audit (DVC stage audit, evaluation/audit.py): the hold, random and expert stand-ins on
 # every task at every level it is valid for. A task the hold stand-in solves, or the random one on
@@ -329,7 +332,7 @@ report:
   hyperparameter_runs: [mt_act, rt1]
   # minutes -> eval (L1); final: the run's measured minutes. Keys are strings: DVC sorts a params
   # section's keys, and numbers and words do not sort together.
-  training_time: {"2": mt_act_2min, "4": mt_act_4min, final: mt_act}
+  training_time: {"3": mt_act_3min, "6": mt_act_6min, final: mt_act}
   data_size: {}               # trajectory fraction -> eval (L1); the data-size runs are off by default (runs)
   time_budget_min: 180        # the issue's budget for the whole default study on 2 cores
   target_success: 0.6         # the study's goal for MT-ACT at L1 on this machine (not a paper number)
@@ -374,8 +377,8 @@ profiles:
       abl_aug1: {<<: *smoke_abl}
       abl_frac25: {episodes: 1}     # the optional data-size runs (see runs)
       abl_frac50: {episodes: 1}
-      mt_act_2min: {episodes: 1, checkpoint: snapshot_1e-06min.pt}
-      mt_act_4min: {episodes: 1, checkpoint: snapshot_2e-06min.pt}
+      mt_act_3min: {episodes: 1, checkpoint: snapshot_1e-06min.pt}
+      mt_act_6min: {episodes: 1, checkpoint: snapshot_2e-06min.pt}
     policies:
       mt_act: {image_hw: [40, 72], backbone_widths: [8, 8, 16, 16], dim_model: 32, dim_feedforward: 64,
                n_heads: 2, n_encoder_layers: 1, n_decoder_layers: 1, n_vae_encoder_layers: 1}
