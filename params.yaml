@@ -170,7 +170,8 @@ task_sets:
 # minutes and flags a group whose runs did not get the same.
 budgets:
   # MT-ACT trains ~44 samples/s on the 2 cores with the real data (bf16, batch 32; the benchmark's random
-  # batches: ~90): 30k samples (940 steps) are ~11.5 min a run. The budgets fit the 180-minute study.
+  # batches: ~90): 30k samples (940 steps) are ~12.5 min a run (VIL / CACTI ~4.5, RT-1 / BeT ~12); the
+  # study's stage times are in results/tables/run_times.md
   main: {samples: 30000}
   ablation: {samples: 8000}      # ~3 min of MT-ACT on the 8 ablation tasks (250 steps)
   heat_soup: {samples: 4800}     # single-task ACT per task and the one policy for the activity (150 steps)
