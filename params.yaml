@@ -369,7 +369,13 @@ profiles:
       rt1: {grid: {policy.n_bins: [16, 32]}, trainer: {max_steps: 2}}
       bet: {grid: {policy.n_clusters: [4, 8]}, trainer: {max_steps: 2}}
     evals:                    # one episode each (the specs' own counts are for the real scales), fewer tasks
-      mt_act_robustness: {episodes: 1, tasks: [flap_open_oven]}
+      # a free object's push is always applied; an opening task's door at its closed limit is not
+      mt_act_robustness: {episodes: 1, tasks: [pick_bowl_table]}
+      vil: &smoke_one {episodes: 1}   # the default's 5-episode baselines: the smoke's one
+      cacti: {<<: *smoke_one}
+      rt1: {<<: *smoke_one}
+      bet: {<<: *smoke_one}
+      plastic_original: {<<: *smoke_one}
       abl_base: &smoke_abl {episodes: 1, tasks: [$ablation, pick_banana_drawer]}   # one held-out task at L3
       abl_film_off: {<<: *smoke_abl}
       abl_chunk10: {<<: *smoke_abl}
@@ -447,6 +453,12 @@ profiles:
       sta_slide_in_bowl: {trainer: {<<: *paper_act}}
       sta_flap_close_oven: {trainer: {<<: *paper_act}}
       heat_soup_multi: {trainer: {<<: *paper_act}}
+    evals:                    # every method on the paper's 10 trials a task (the default's 5 are its time budget)
+      vil: &paper_all {episodes: 10}
+      cacti: {<<: *paper_all}
+      rt1: {<<: *paper_all}
+      bet: {<<: *paper_all}
+      plastic_original: {<<: *paper_all}
     plasticity_runs:
       sta_place_toast_oven: {trainer: {<<: *paper_act}}
     finetune_runs:

@@ -44,10 +44,35 @@ def test_every_comparison_group_trains_under_one_budget(params):
         assert len(stops) == 1, (group, stops)
 
 
+def _episodes(params, ev) -> int:
+    return params["evals"][ev].get("episodes", params["evaluation"]["episodes"])
+
+
 def test_the_main_methods_are_evaluated_on_the_same_tasks(params):
-    specs = [params["evals"][ev] for ev in params["report"]["main"]]
-    keys = {repr({k: v for k, v in s.items() if k != "run"}) for s in specs}
+    """Same levels and tasks; a method on fewer episodes (the default's baselines, its time budget)
+    plays the first of the universal policy's, so every comparison pairs on common episodes."""
+    main = params["report"]["main"]
+    specs = [params["evals"][ev] for ev in main]
+    keys = {repr({k: v for k, v in s.items() if k not in ("run", "episodes")}) for s in specs}
     assert len(keys) == 1, keys
+    counts = {ev: _episodes(params, ev) for ev in main}
+    universal = counts[params["report"]["heat_soup"]["universal"]]
+    assert all(n <= universal for n in counts.values()), counts
+    if params["scale"] != "default":  # the paper's and the smoke's: every method on every episode
+        assert len(set(counts.values())) == 1, counts
+
+
+def test_fewer_episodes_are_the_first_of_more():
+    from roboagent_study.evaluation.config import EvalConfig
+    from roboagent_study.evaluation.plan import plan_episodes
+
+    def seeds(n):
+        cfg = EvalConfig(levels=("L1", "L3"), episodes=n, tasks=("pick_butter_drawer", "pick_banana_drawer"))
+        return {(s.unit, s.level, s.episode): s.seed for s in plan_episodes(cfg)}
+
+    five, ten = seeds(5), seeds(10)
+    assert len(five) == 10 and len(ten) == 20
+    assert all(ten[k] == v for k, v in five.items())
 
 
 def test_main_l2_covers_half_the_training_tasks_and_every_skill():
@@ -63,7 +88,9 @@ def test_plasticity_reads_the_original_tasks_before_and_after_on_the_same_episod
     p = params["report"]["plasticity"]
     before, after = params["evals"][p["original_before"]], params["evals"][p["original_after"]]
     assert after["run"] == params["evals"][p["finetuned"]]["run"] and before["run"] == "mt_act"
-    assert "L1" in after["levels"] and after.get("tasks") is None and after.get("episodes") is None
+    assert "L1" in after["levels"] and after.get("tasks") is None
+    # the first of the universal policy's episodes of every task, or all of them
+    assert after.get("episodes", params["evaluation"]["episodes"]) <= before.get("episodes", params["evaluation"]["episodes"])
 
 
 def test_the_report_flags_no_comparison_of_the_study_as_unequal_by_design(params):
