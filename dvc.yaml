@@ -78,8 +78,8 @@ stages:
       - src/roboagent_study/stage_params.py
       - src/roboagent_study/evaluation/__init__.py
       - src/roboagent_study/evaluation/results.py
-    params:
-      - params.yaml:            # all of it, here only: every stage depends on its file below instead
+      - params.yaml             # all of it, as a file (its values are not copied into dvc.lock, which DVC
+                                # rewrites after every stage); every other stage depends on its file below
     outs:
       - build/params
 

@@ -141,11 +141,13 @@ def test_stage_depends_on_every_module_it_imports(name, stage, key, item):
 
 @pytest.mark.parametrize("name,stage,key,item", STAGES, ids=[s[0] for s in STAGES])
 def test_stage_depends_on_its_resolved_params_file(name, stage, key, item):
-    """Only the `params` stage lists params (all of params.yaml); every other stage depends on the file
+    """No stage lists params: the `params` stage depends on params.yaml as a file; every other stage on the file
     `stage_params` writes for it: what it reads, resolved at the scale (its profile overrides in)."""
     base = name.split("@")[0]
     if base == "params":
-        assert stage["params"] == [{"params.yaml": None}], "the params stage must track all of params.yaml"
+        # all of params.yaml as a file: as `params:` DVC would copy every value into dvc.lock, and
+        # rewriting a lock 20% bigger after each of the ~60 stages costs the smoke run time
+        assert "params.yaml" in stage["deps"] and "params" not in stage, "the params stage must track all of params.yaml"
         assert stage["outs"] == [stage_params.OUT]
         return
     assert "params" not in stage, f"stage {name} lists params: DVC would copy them into dvc.lock again"
