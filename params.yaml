@@ -376,6 +376,8 @@ profiles:
       rt1: {<<: *smoke_one}
       bet: {<<: *smoke_one}
       plastic_original: {<<: *smoke_one}
+      mt_act_activities: {<<: *smoke_one}   # the six activities once each
+      plastic_activities: {<<: *smoke_one}
       abl_base: &smoke_abl {episodes: 1, tasks: [$ablation, pick_banana_drawer]}   # one held-out task at L3
       abl_film_off: {<<: *smoke_abl}
       abl_chunk10: {<<: *smoke_abl}
