@@ -170,7 +170,8 @@ task_sets:
 # minutes and flags a group whose runs did not get the same.
 budgets:
   # MT-ACT trains ~44 samples/s on the 2 cores with the real data (bf16, batch 32; the benchmark's random
-  # batches: ~90): 30k samples (940 steps) are ~11.5 min a run. The budgets fit the 180-minute study.
+  # batches: ~90): 30k samples (940 steps) are ~12.5 min a run (VIL / CACTI ~4.5, RT-1 / BeT ~12); the
+  # study's stage times are in results/tables/run_times.md
   main: {samples: 30000}
   ablation: {samples: 8000}      # ~3 min of MT-ACT on the 8 ablation tasks (250 steps)
   heat_soup: {samples: 4800}     # single-task ACT per task and the one policy for the activity (150 steps)
@@ -368,7 +369,15 @@ profiles:
       rt1: {grid: {policy.n_bins: [16, 32]}, trainer: {max_steps: 2}}
       bet: {grid: {policy.n_clusters: [4, 8]}, trainer: {max_steps: 2}}
     evals:                    # one episode each (the specs' own counts are for the real scales), fewer tasks
-      mt_act_robustness: {episodes: 1, tasks: [flap_open_oven]}
+      # a free object's push is always applied; an opening task's door at its closed limit is not
+      mt_act_robustness: {episodes: 1, tasks: [pick_bowl_table]}
+      vil: &smoke_one {episodes: 1}   # the default's 5-episode baselines: the smoke's one
+      cacti: {<<: *smoke_one}
+      rt1: {<<: *smoke_one}
+      bet: {<<: *smoke_one}
+      plastic_original: {<<: *smoke_one}
+      mt_act_activities: {<<: *smoke_one}   # the six activities once each
+      plastic_activities: {<<: *smoke_one}
       abl_base: &smoke_abl {episodes: 1, tasks: [$ablation, pick_banana_drawer]}   # one held-out task at L3
       abl_film_off: {<<: *smoke_abl}
       abl_chunk10: {<<: *smoke_abl}
@@ -446,6 +455,12 @@ profiles:
       sta_slide_in_bowl: {trainer: {<<: *paper_act}}
       sta_flap_close_oven: {trainer: {<<: *paper_act}}
       heat_soup_multi: {trainer: {<<: *paper_act}}
+    evals:                    # every method on the paper's 10 trials a task (the default's 5 are its time budget)
+      vil: &paper_all {episodes: 10}
+      cacti: {<<: *paper_all}
+      rt1: {<<: *paper_all}
+      bet: {<<: *paper_all}
+      plastic_original: {<<: *paper_all}
     plasticity_runs:
       sta_place_toast_oven: {trainer: {<<: *paper_act}}
     finetune_runs:
