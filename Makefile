@@ -12,9 +12,9 @@ export TOKENIZERS_PARALLELISM = false
 
 $(STAMP): pyproject.toml
 	test -d $(VENV) || $(PY) -m venv $(VENV)
-	# --no-compile: the modules a run imports are byte-compiled on first import instead of all of
-	# them now (a fresh setup 230 s -> 134 s, the first imports +11 s; the venv's own pip is enough)
-	$(VENV)/bin/pip install -q --no-compile -e '.[dev]'
+	# pip byte-compiles what it installs: keep it (with PYTHONDONTWRITEBYTECODE set, as on this
+	# machine, nothing is compiled later and every process would compile torch from source again)
+	$(VENV)/bin/pip install -q -e '.[dev]'
 	touch $(STAMP)
 
 setup: $(STAMP)
