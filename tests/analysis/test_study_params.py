@@ -90,7 +90,7 @@ def test_plasticity_reads_the_original_tasks_before_and_after_on_the_same_episod
     assert after["run"] == params["evals"][p["finetuned"]]["run"] and before["run"] == "mt_act"
     assert "L1" in after["levels"] and after.get("tasks") is None
     # the first of the universal policy's episodes of every task, or all of them
-    assert after.get("episodes", params["evaluation"]["episodes"]) <= before.get("episodes", params["evaluation"]["episodes"])
+    assert _episodes(params, p["original_after"]) <= _episodes(params, p["original_before"])
 
 
 def test_the_report_flags_no_comparison_of_the_study_as_unequal_by_design(params):
