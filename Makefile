@@ -10,11 +10,19 @@ export TOKENIZERS_PARALLELISM = false
 
 .PHONY: setup test test-fast repro lab clean-venv
 
-$(STAMP): pyproject.toml
+# torch's CPU build lies in a local wheel folder on this machine (pip finds it through PIP_FIND_LINKS or
+# its config; uv is told where)
+FIND_LINKS ?= $(or $(PIP_FIND_LINKS),$(wildcard /opt/wheels))
+
+# uv installs the project (~1 min from an empty cache; pip took ~3) under constraints.txt, the versions
+# the committed study ran with; it byte-compiles what it installs, on every core (with
+# PYTHONDONTWRITEBYTECODE set, as on this machine, nothing is compiled later, so every process would
+# compile torch from source again)
+$(STAMP): pyproject.toml constraints.txt
 	test -d $(VENV) || $(PY) -m venv $(VENV)
-	# pip byte-compiles what it installs: keep it (with PYTHONDONTWRITEBYTECODE set, as on this
-	# machine, nothing is compiled later and every process would compile torch from source again)
-	$(VENV)/bin/pip install -q -e '.[dev]'
+	$(VENV)/bin/pip install -q uv==0.13.15
+	$(VENV)/bin/uv pip install -q --python $(VENV)/bin/python --compile-bytecode \
+	  $(if $(FIND_LINKS),--find-links $(FIND_LINKS)) -c constraints.txt -e '.[dev]'
 	touch $(STAMP)
 
 setup: $(STAMP)
