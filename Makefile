@@ -10,8 +10,9 @@ export TOKENIZERS_PARALLELISM = false
 
 .PHONY: setup test test-fast repro lab clean-venv
 
-# torch's CPU build lies in a local wheel folder on this machine (pip finds it through PIP_FIND_LINKS or
-# its config; uv is told where)
+# torch's CPU build (constraints.txt: torch==2.13.0+cpu) lies in a local wheel folder on this machine
+# (pip finds it through PIP_FIND_LINKS or its config; uv is told where). Elsewhere, point FIND_LINKS at
+# a folder holding that wheel, or at PyTorch's CPU wheel page: make FIND_LINKS=https://download.pytorch.org/whl/torch/
 FIND_LINKS ?= $(or $(PIP_FIND_LINKS),$(wildcard /opt/wheels))
 
 # uv installs the project (~1 min from an empty cache; pip took ~3) under constraints.txt, the versions
