@@ -23,7 +23,7 @@ $(STAMP): pyproject.toml constraints.txt
 	test -d $(VENV) || $(PY) -m venv $(VENV)
 	$(VENV)/bin/pip install -q uv==0.13.15
 	$(VENV)/bin/uv pip install -q --python $(VENV)/bin/python --compile-bytecode \
-	  $(if $(FIND_LINKS),--find-links $(FIND_LINKS)) -c constraints.txt -e '.[dev]'
+	  $(foreach l,$(FIND_LINKS),--find-links $(l)) -c constraints.txt -e '.[dev]'
 	touch $(STAMP)
 
 setup: $(STAMP)
