@@ -7,7 +7,7 @@ seed: 0
 collect:
   out: data/roboset_sim
   tasks: [$train]           # every training task (38); or task names and sets (see task_sets)
-  demos_per_task: 24        # Pick / Place tasks get 1.5x (about 40% of trajectories)
+  demos_per_task: 20        # Pick / Place tasks get 1.5x (about 40% of trajectories); 20, not 24: the study's 180 minutes
   scenes: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]
   image_size: [72, 128]     # RoboSet's 240x424 aspect; sides divisible by 8 train 4x faster
   depth: true
@@ -169,10 +169,11 @@ task_sets:
 # or `minutes` (wall time on this machine). The report tables each run's samples, epochs, steps and
 # minutes and flags a group whose runs did not get the same.
 budgets:
-  # MT-ACT trains ~44 samples/s on the 2 cores with the real data (bf16, batch 32; the benchmark's random
-  # batches: ~90): 30k samples (940 steps) are ~12.5 min a run (VIL / CACTI ~4.5, RT-1 / BeT ~12); the
-  # study's stage times are in results/tables/run_times.md
-  main: {samples: 30000}
+  # MT-ACT trains ~50 samples/s on the 2 cores with the real data (bf16, batch 32; the benchmark's random
+  # batches: ~90): 20k samples (625 steps) are ~7 min a run (VIL / CACTI ~3, RT-1 / BeT ~8.5); the
+  # study's stage times are in results/tables/run_times.md. 20k, not 30k: the whole study within one
+  # 180-minute sitting on a new machine (30k measured ~175 min of stages)
+  main: {samples: 20000}
   ablation: {samples: 8000}      # ~3 min of MT-ACT on the 8 ablation tasks (250 steps)
   heat_soup: {samples: 4800}     # single-task ACT per task and the one policy for the activity (150 steps)
   plasticity: {samples: 4800}    # fine-tuning vs the new task's single-task policy (150 steps)
@@ -182,11 +183,11 @@ budgets:
 # trains one run per seed (the first in runs/<run>, the others in runs/<run>/seed<k>; evaluate
 # them with an eval of `checkpoint: seed<k>/best.pt` and list them in `report.seeds`).
 runs:
-  # the universal policy; its snapshots (the training-time sweep: 3 -> 6 -> ~11.5 min, two doublings) must
+  # the universal policy; its snapshots (the training-time sweep: 2 -> 4 -> ~7 min) must
   # fall inside its run. MT-ACT's learning rate: 5e-4 against the trainer's 2e-4 and stem_maxpool off, each
   # trained 9 min side by side on the 8 ablation tasks' demonstrations: L1 18/40 against 4/40 and 0/40
   # (notes in results/benchmarks/NOTE.md); every MT-ACT and single-task ACT run takes it (&act_trainer)
-  mt_act: {policy: mt_act, budget: main, trainer: {lr: 5.0e-4, snapshot_minutes: [3, 6]}}
+  mt_act: {policy: mt_act, budget: main, trainer: {lr: 5.0e-4, snapshot_minutes: [2, 4]}}
   mt_act_noaug: {policy: mt_act, budget: main, data: {augmented_copies: 0}, trainer: &act_trainer {lr: 5.0e-4}}
   # baselines (paper: VIL and RT-1 without augmentation, CACTI with its scene augmentations)
   vil: {policy: vil, budget: main, data: {augmented_copies: 0}, trainer: {lr: 3.0e-4}}
@@ -252,9 +253,9 @@ plasticity:
 # the report puts what the search chose beside it (results/search/<name>.json).
 searches:
   rt1: {run: rt1, grid: paper, data: {dirs: [data/roboset_sim], tasks: [$ablation]},
-        trainer: {max_steps: 40, time_budget_min: null, warmup_steps: 0, batch_size: 8}}
+        trainer: {max_steps: 20, time_budget_min: null, warmup_steps: 0, batch_size: 8}}
   bet: {run: bet, grid: paper, data: {dirs: [data/roboset_sim], tasks: [$ablation]},
-        trainer: {max_steps: 40, time_budget_min: null, warmup_steps: 0, batch_size: 8}}
+        trainer: {max_steps: 20, time_budget_min: null, warmup_steps: 0, batch_size: 8}}
 
 # Rollouts (evaluation/config.py: EvalConfig documents each field).
 evaluation:
@@ -271,15 +272,15 @@ evaluation:
 evals:
   mt_act: {run: mt_act, tasks_by_level: &main_l2 {L2: [$l2_main]}}
   mt_act_noaug: {run: mt_act_noaug, tasks_by_level: {<<: *main_l2}}
-  # the baselines on the first 5 of MT-ACT's 10 episodes of every task (the study's time budget): the
-  # comparisons pair them on those episodes
-  vil: {run: vil, tasks_by_level: {<<: *main_l2}, episodes: 5}
-  cacti: {run: cacti, tasks_by_level: {<<: *main_l2}, episodes: 5}
-  rt1: {run: rt1, tasks_by_level: {<<: *main_l2}, episodes: 5}
-  bet: {run: bet, tasks_by_level: {<<: *main_l2}, episodes: 5}
-  # success against training time: the universal policy's weights after 3 and 6 of its ~11.5 minutes
-  mt_act_3min: {run: mt_act, checkpoint: snapshot_3min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
-  mt_act_6min: {run: mt_act, checkpoint: snapshot_6min.pt, levels: [L1], episodes: 5, videos_per_level: 0}
+  # the baselines on the first 3 of MT-ACT's 10 episodes of every task (the study's time budget; their L1
+  # gaps to MT-ACT were 25 points and more, which 114 episodes detect): the comparisons pair them on those
+  vil: {run: vil, tasks_by_level: {<<: *main_l2}, episodes: 3}
+  cacti: {run: cacti, tasks_by_level: {<<: *main_l2}, episodes: 3}
+  rt1: {run: rt1, tasks_by_level: {<<: *main_l2}, episodes: 3}
+  bet: {run: bet, tasks_by_level: {<<: *main_l2}, episodes: 3}
+  # success against training time: the universal policy's weights after 2 and 4 of its ~7 minutes
+  mt_act_2min: {run: mt_act, checkpoint: snapshot_2min.pt, levels: [L1], episodes: 3, videos_per_level: 0}
+  mt_act_4min: {run: mt_act, checkpoint: snapshot_4min.pt, levels: [L1], episodes: 3, videos_per_level: 0}
   mt_act_robustness: {run: mt_act, levels: [L1], tasks: [$heat_soup], episodes: 5,
                       conditions: [none, blocked_1, blocked_2, blocked_3, perturbed], videos_per_level: 1}
   mt_act_activities: {run: mt_act, levels: [L1], tasks: [], activities: all, episodes: 5, videos_per_level: 1}
@@ -300,8 +301,8 @@ evals:
   plastic_new_task: {run: mt_act_plastic, levels: [L1, L2, L3], tasks: [place_toast_oven], videos_per_level: 1}
   plastic_single: {run: sta_place_toast_oven, levels: [L1, L2, L3], tasks: [place_toast_oven], videos_per_level: 0}
   plastic_activities: {run: mt_act_plastic, levels: [L1], tasks: [], activities: all, episodes: 5, videos_per_level: 0}
-  # the 38 original tasks after fine-tuning, on the first 5 of mt_act's L1 episodes of each
-  plastic_original: {run: mt_act_plastic, levels: [L1], episodes: 5, videos_per_level: 0}
+  # the 38 original tasks after fine-tuning, on the first 3 of mt_act's L1 episodes of each
+  plastic_original: {run: mt_act_plastic, levels: [L1], episodes: 3, videos_per_level: 0}
 
 # The task audit (DVC stage audit, evaluation/audit.py): the hold, random and expert stand-ins on
 # every task at every level it is valid for. A task the hold stand-in solves, or the random one on
@@ -333,7 +334,7 @@ report:
   hyperparameter_runs: [mt_act, rt1]
   # minutes -> eval (L1); final: the run's measured minutes. Keys are strings: DVC sorts a params
   # section's keys, and numbers and words do not sort together.
-  training_time: {"3": mt_act_3min, "6": mt_act_6min, final: mt_act}
+  training_time: {"2": mt_act_2min, "4": mt_act_4min, final: mt_act}
   data_size: {}               # trajectory fraction -> eval (L1); the data-size runs are off by default (runs)
   time_budget_min: 180        # the issue's budget for the whole default study on 2 cores
   target_success: 0.6         # the study's goal for MT-ACT at L1 on this machine (not a paper number)
@@ -371,7 +372,7 @@ profiles:
     evals:                    # one episode each (the specs' own counts are for the real scales), fewer tasks
       # a free object's push is always applied; an opening task's door at its closed limit is not
       mt_act_robustness: {episodes: 1, tasks: [pick_bowl_table]}
-      vil: &smoke_one {episodes: 1}   # the default's 5-episode baselines: the smoke's one
+      vil: &smoke_one {episodes: 1}   # the default's 3-episode baselines: the smoke's one
       cacti: {<<: *smoke_one}
       rt1: {<<: *smoke_one}
       bet: {<<: *smoke_one}
@@ -386,8 +387,8 @@ profiles:
       abl_aug1: {<<: *smoke_abl}
       abl_frac25: {episodes: 1}     # the optional data-size runs (see runs)
       abl_frac50: {episodes: 1}
-      mt_act_3min: {episodes: 1, checkpoint: snapshot_1e-06min.pt}
-      mt_act_6min: {episodes: 1, checkpoint: snapshot_2e-06min.pt}
+      mt_act_2min: {episodes: 1, checkpoint: snapshot_1e-06min.pt}
+      mt_act_4min: {episodes: 1, checkpoint: snapshot_2e-06min.pt}
     policies:
       mt_act: {image_hw: [40, 72], backbone_widths: [8, 8, 16, 16], dim_model: 32, dim_feedforward: 64,
                n_heads: 2, n_encoder_layers: 1, n_decoder_layers: 1, n_vae_encoder_layers: 1}
@@ -455,7 +456,7 @@ profiles:
       sta_slide_in_bowl: {trainer: {<<: *paper_act}}
       sta_flap_close_oven: {trainer: {<<: *paper_act}}
       heat_soup_multi: {trainer: {<<: *paper_act}}
-    evals:                    # every method on the paper's 10 trials a task (the default's 5 are its time budget)
+    evals:                    # every method on the paper's 10 trials a task (the default's 3 are its time budget)
       vil: &paper_all {episodes: 10}
       cacti: {<<: *paper_all}
       rt1: {<<: *paper_all}

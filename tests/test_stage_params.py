@@ -44,11 +44,11 @@ def test_a_stage_file_changes_only_with_what_that_stage_reads_at_the_scale(tmp_p
     raw["profiles"]["smoke"]["trainer"]["max_steps"] = 7
     assert stage_params.write_stage_files(_write(tmp_path, raw), out)["written"] == []
     # an eval spec: that eval (and the report notebooks that read every spec), no other eval, no run
-    raw["evals"]["vil"]["episodes"] = 3
+    raw["evals"]["vil"]["episodes"] = episodes = raw["evals"]["vil"]["episodes"] + 2
     written = stage_params.write_stage_files(_write(tmp_path, raw), out)["written"]
     assert "eval/vil.json" in written and "report.json" in written
     assert [w for w in written if w.startswith(("eval/", "train/", "collect", "augment"))] == ["eval/vil.json"]
-    assert json.loads((out / "eval/vil.json").read_text())["evals.vil"]["episodes"] == 3
+    assert json.loads((out / "eval/vil.json").read_text())["evals.vil"]["episodes"] == episodes
     # the trainer: every training run and the report (which tables the recipes), no eval
     raw["trainer"]["lr"] = 1.0e-4
     written = stage_params.write_stage_files(_write(tmp_path, raw), out)["written"]
