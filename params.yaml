@@ -183,11 +183,11 @@ budgets:
 # trains one run per seed (the first in runs/<run>, the others in runs/<run>/seed<k>; evaluate
 # them with an eval of `checkpoint: seed<k>/best.pt` and list them in `report.seeds`).
 runs:
-  # the universal policy; its snapshots (the training-time sweep: 2 -> 4 -> ~7 min) must
+  # the universal policy; its snapshots (the training-time sweep: 1 -> 2 -> ~3 min) must
   # fall inside its run. MT-ACT's learning rate: 5e-4 against the trainer's 2e-4 and stem_maxpool off, each
   # trained 9 min side by side on the 8 ablation tasks' demonstrations: L1 18/40 against 4/40 and 0/40
   # (notes in results/benchmarks/NOTE.md); every MT-ACT and single-task ACT run takes it (&act_trainer)
-  mt_act: {policy: mt_act, budget: main, trainer: {lr: 5.0e-4, snapshot_minutes: [2, 4]}}
+  mt_act: {policy: mt_act, budget: main, trainer: {lr: 5.0e-4, snapshot_minutes: [1, 2]}}
   mt_act_noaug: {policy: mt_act, budget: main, data: {augmented_copies: 0}, trainer: &act_trainer {lr: 5.0e-4}}
   # baselines (paper: VIL and RT-1 without augmentation, CACTI with its scene augmentations)
   vil: {policy: vil, budget: main, data: {augmented_copies: 0}, trainer: {lr: 3.0e-4}}
@@ -279,8 +279,8 @@ evals:
   rt1: {run: rt1, tasks_by_level: {<<: *main_l2}, episodes: 3}
   bet: {run: bet, tasks_by_level: {<<: *main_l2}, episodes: 3}
   # success against training time: the universal policy's weights after 2 and 4 of its ~7 minutes
+  mt_act_1min: {run: mt_act, checkpoint: snapshot_1min.pt, levels: [L1], episodes: 3, videos_per_level: 0}
   mt_act_2min: {run: mt_act, checkpoint: snapshot_2min.pt, levels: [L1], episodes: 3, videos_per_level: 0}
-  mt_act_4min: {run: mt_act, checkpoint: snapshot_4min.pt, levels: [L1], episodes: 3, videos_per_level: 0}
   mt_act_robustness: {run: mt_act, levels: [L1], tasks: [$heat_soup], episodes: 5,
                       conditions: [none, blocked_1, blocked_2, blocked_3, perturbed], videos_per_level: 1}
   mt_act_activities: {run: mt_act, levels: [L1], tasks: [], activities: all, episodes: 5, videos_per_level: 1}
@@ -334,7 +334,7 @@ report:
   hyperparameter_runs: [mt_act, rt1]
   # minutes -> eval (L1); final: the run's measured minutes. Keys are strings: DVC sorts a params
   # section's keys, and numbers and words do not sort together.
-  training_time: {"2": mt_act_2min, "4": mt_act_4min, final: mt_act}
+  training_time: {"1": mt_act_1min, "2": mt_act_2min, final: mt_act}
   data_size: {}               # trajectory fraction -> eval (L1); the data-size runs are off by default (runs)
   time_budget_min: 180        # the issue's budget for the whole default study on 2 cores
   target_success: 0.6         # the study's goal for MT-ACT at L1 on this machine (not a paper number)
@@ -387,8 +387,8 @@ profiles:
       abl_aug1: {<<: *smoke_abl}
       abl_frac25: {episodes: 1}     # the optional data-size runs (see runs)
       abl_frac50: {episodes: 1}
-      mt_act_2min: {episodes: 1, checkpoint: snapshot_1e-06min.pt}
-      mt_act_4min: {episodes: 1, checkpoint: snapshot_2e-06min.pt}
+      mt_act_1min: {episodes: 1, checkpoint: snapshot_1e-06min.pt}
+      mt_act_2min: {episodes: 1, checkpoint: snapshot_2e-06min.pt}
     policies:
       mt_act: {image_hw: [40, 72], backbone_widths: [8, 8, 16, 16], dim_model: 32, dim_feedforward: 64,
                n_heads: 2, n_encoder_layers: 1, n_decoder_layers: 1, n_vae_encoder_layers: 1}
