@@ -47,7 +47,9 @@ def test_disk_cache_is_reused_without_the_model(tmp_path, monkeypatch):
 
     monkeypatch.setattr(language, "load_sentence_model", no_model)
     again = InstructionEncoder(cache).encode("Flap open oven door")
-    np.testing.assert_array_equal(again, first[1])
+    # the cache is read back through the unit-norm step: on some CPUs (AMX here) that moves an
+    # element by up to one float32 ulp, never more
+    np.testing.assert_allclose(again, first[1], rtol=0, atol=6e-8)
     with pytest.raises(AssertionError, match="model was loaded"):
         InstructionEncoder(cache).encode("A sentence never seen")
 
