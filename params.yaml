@@ -169,10 +169,10 @@ task_sets:
 # or `minutes` (wall time on this machine). The report tables each run's samples, epochs, steps and
 # minutes and flags a group whose runs did not get the same.
 budgets:
-  # MT-ACT trains ~50 samples/s on the 2 cores with the real data (bf16, batch 32; the benchmark's random
-  # batches: ~90): 20k samples (625 steps) are ~7 min a run (VIL / CACTI ~3, RT-1 / BeT ~8.5); the
-  # study's stage times are in results/tables/run_times.md. 20k, not 30k: the whole study within one
-  # 180-minute sitting on a new machine (30k measured ~175 min of stages)
+  # MT-ACT trained ~110 samples/s on the 2 cores with the real data in the committed study (bf16, batch 32):
+  # 20k samples (625 steps) were ~3 min a run (VIL / CACTI ~1, RT-1 / BeT ~4-4.5); the study's stage times
+  # are in results/tables/run_times.md. 20k, not 30k: sized for one 180-minute sitting on a new machine at
+  # the earlier ~44 samples/s (the whole study then summed 84.5 min of stages)
   main: {samples: 20000}
   ablation: {samples: 8000}      # ~3 min of MT-ACT on the 8 ablation tasks (250 steps)
   heat_soup: {samples: 4800}     # single-task ACT per task and the one policy for the activity (150 steps)
@@ -278,7 +278,7 @@ evals:
   cacti: {run: cacti, tasks_by_level: {<<: *main_l2}, episodes: 3}
   rt1: {run: rt1, tasks_by_level: {<<: *main_l2}, episodes: 3}
   bet: {run: bet, tasks_by_level: {<<: *main_l2}, episodes: 3}
-  # success against training time: the universal policy's weights after 2 and 4 of its ~7 minutes
+  # success against training time: the universal policy's weights after 1 and 2 of its ~3 minutes
   mt_act_1min: {run: mt_act, checkpoint: snapshot_1min.pt, levels: [L1], episodes: 3, videos_per_level: 0}
   mt_act_2min: {run: mt_act, checkpoint: snapshot_2min.pt, levels: [L1], episodes: 3, videos_per_level: 0}
   mt_act_robustness: {run: mt_act, levels: [L1], tasks: [$heat_soup], episodes: 5,
