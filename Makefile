@@ -34,13 +34,11 @@ test: $(STAMP)
 test-fast: $(STAMP)
 	$(VENV)/bin/python -m pytest -q -n 2 --dist loadgroup -m "not slow" $(PYTEST_ARGS)
 
-# each call's wall clock is appended to results/repro_calls.csv (start, end, seconds, exit status, arguments):
-# a study that spans sittings sums its calls from there
+# a 30-second benchmark of this machine and the study's estimated time on it first; then dvc repro; each
+# call's wall clock and machine (CPU kind, samples/s) are appended to results/repro_calls.csv: a study
+# that spans sittings sums its calls from there (src/roboagent_study/repro.py)
 repro: $(STAMP)
-	@test -f results/repro_calls.csv || echo "start_utc,end_utc,wall_s,rc,args" > results/repro_calls.csv
-	@start=$$(date -u +%FT%TZ); t0=$$(date +%s); rc=0; \
-	. $(VENV)/bin/activate && dvc repro $(DVC_ARGS) || rc=$$?; \
-	echo "$$start,$$(date -u +%FT%TZ),$$(( $$(date +%s) - t0 )),$$rc,$(DVC_ARGS)" >> results/repro_calls.csv; exit $$rc
+	. $(VENV)/bin/activate && python -m roboagent_study.repro $(DVC_ARGS)
 
 # notebooks/*.py open as notebooks; kernels start at the repo root; executed copies: build/notebooks/
 lab: $(STAMP)

@@ -80,3 +80,4 @@ def test_benchmark_reports_both_rates_from_one_run():
     assert out["env_steps_per_s"] > 0 and out["stock_steps_per_s"] > 0
     assert out["ratio"] == pytest.approx(out["env_steps_per_s"] / out["stock_steps_per_s"])
     assert set(out["mean_abs_pixel_diff"]) == {"left", "right", "top", "wrist"}
+    assert out["machine"]["cpu_model"] and isinstance(out["machine"]["cpu_flags"], list)

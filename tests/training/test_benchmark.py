@@ -1,14 +1,18 @@
-"""The training benchmark times the fp32 batch-8 baseline and the recipe in one run."""
+"""The training benchmark times the fp32 batch-8 baseline and the recipe in one run, each in a process
+of its own by default, and records the machine."""
 
 import pytest
 
 from roboagent_study.training.benchmark import benchmark
 
 
-def test_benchmark_reports_baseline_recipe_ratio_and_peak_share(tiny_params):
+@pytest.mark.parametrize("isolate", [True, False])
+def test_benchmark_reports_baseline_recipe_ratio_and_peak_share(tiny_params, isolate):
     params = {**tiny_params, "image_hw": [32, 56]}
     trainer = {"precision": "bf16", "channels_last": True, "batch_size": 4}
-    out = benchmark(params, trainer, rounds=1, steps=1, warmup=1)
+    out = benchmark(params, trainer, rounds=1, steps=1, warmup=1, isolate=isolate)
+    assert out["isolated"] is isolate and out["baseline_precision"] == "fp32"
+    assert out["machine"]["cpu_model"] and "cpu_flags" in out["machine"]
     assert out["baseline"] == {"precision": "fp32", "channels_last": False, "batch_size": 8, "stock_modules": True}
     assert out["recipe"]["precision_resolved"] == "bf16" and out["recipe"]["batch_size"] == 4
     assert out["ratio"] == pytest.approx(out["samples_per_s"] / out["baseline_samples_per_s"])

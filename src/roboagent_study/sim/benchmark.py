@@ -23,6 +23,7 @@ import mujoco
 import numpy as np
 
 from ..constants import CAMERAS, RGB_KEYS
+from ..machine import machine_info
 from .env import DEFAULT_IMAGE_HW, RoboPenKitchenEnv
 from .world import SUBSTEPS
 
@@ -123,7 +124,7 @@ def benchmark(task: str = "pick_butter_drawer", image_size=DEFAULT_IMAGE_HW, rou
     stock.close()
     env.close()
     env_rate, stock_rate = statistics.median(rates["env"]), statistics.median(rates["stock"])
-    return {"task": task, "image_size": list(image_size), "cameras": len(CAMERAS), "steps_per_round": steps,
+    return {"machine": machine_info(), "task": task, "image_size": list(image_size), "cameras": len(CAMERAS), "steps_per_round": steps,
             "rounds": rates, "env_steps_per_s": env_rate, "stock_steps_per_s": stock_rate,
             "ratio": env_rate / stock_rate, "physics_ms_per_step": physics_ms,
             "render_ms_per_step": render_ms, "stock_render_ms_per_step": stock_render_ms,

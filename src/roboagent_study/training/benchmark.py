@@ -11,8 +11,13 @@ config, data loading excluded (``--loader`` also times the RoboSet loader alone)
 * recipe: ``params.yaml``'s trainer section (precision, channels_last, batch size), the fused
   AdamW of the trainer.
 
-They are timed in alternating rounds in one process, so machine load hits both alike; the
-figures are the medians over the rounds. Also printed: the model's FLOPs per training sample
+They are timed in alternating rounds, so machine load hits both alike; the figures are the
+medians over the rounds. Each runs in a process of its own (``isolate``, the default), so
+neither disturbs the other: torch's thread pool, oneDNN's kernel caches and the allocator of
+one recipe are not the other's (in one process, the bf16 recipe's state slowed the fp32
+baseline on a machine without native bf16). The record names the machine
+(``roboagent_study.machine``) and the precision each side ran in; on a CPU without native
+bf16 the recipe's "auto" runs fp32, and the ratio is then that of the batch size and layout. Also printed: the model's FLOPs per training sample
 (counted by ``torch.utils.flop_counter`` on one forward + backward) and the achieved share of
 the CPU's peak, where peak = cores x clock x FLOPs per cycle per core for the precision (fp32:
 two AVX-512 FMA units = 64; bf16: AVX512_BF16 ``vdpbf16ps`` at twice that = 128; AMX tiles are
@@ -36,6 +41,7 @@ import numpy as np
 import torch
 
 from roboagent_study.constants import POLICY_CAMERA_ORDER, RGB_KEYS
+from roboagent_study.machine import machine_info
 from roboagent_study.policies import make_policy
 from roboagent_study.policies.base import config_to_dict
 from roboagent_study.policies.attention import Dropout, MultiheadAttention
@@ -167,40 +173,112 @@ def loader_samples_per_s(data_dirs: Sequence[str], study: Mapping[str, Any], bat
     return batches * batch_size / (time.perf_counter() - t0)
 
 
+class _InProcess:
+    """A recipe in this process: ``call(name, *args)`` runs ``_Recipe.<name>`` (or reads it)."""
+
+    def __init__(self, params, threads: int, kwargs):
+        self.recipe = _Recipe(params, **kwargs)
+
+    def call(self, name: str, *args):
+        attr = getattr(self.recipe, name)
+        return attr(*args) if callable(attr) else attr
+
+    def close(self) -> None:
+        pass
+
+
+def _recipe_worker(conn, params, threads: int, kwargs) -> None:  # a spawned process: one recipe
+    torch.set_num_threads(threads)
+    try:
+        recipe = _InProcess(params, threads, kwargs)
+        conn.send(("ok", None))
+        while True:
+            msg = conn.recv()
+            if msg is None:
+                return
+            conn.send(("ok", recipe.call(*msg)))
+    except Exception as err:  # reported to the parent, which raises it
+        conn.send(("error", f"{type(err).__name__}: {err}"))
+
+
+class _Isolated:
+    """A recipe in a process of its own (spawned: a fresh torch), driven over a pipe."""
+
+    def __init__(self, params, threads: int, kwargs):
+        import multiprocessing as mp
+
+        ctx = mp.get_context("spawn")
+        self.conn, child = ctx.Pipe()
+        self.proc = ctx.Process(target=_recipe_worker, args=(child, dict(params), threads, dict(kwargs)), daemon=True)
+        self.proc.start()
+        self._answer()
+
+    def _answer(self):
+        status, value = self.conn.recv()
+        if status != "ok":
+            raise RuntimeError(f"benchmark worker failed: {value}")
+        return value
+
+    def call(self, method: str, *args):
+        self.conn.send((method, *args))
+        return self._answer()
+
+    def close(self) -> None:
+        try:
+            self.conn.send(None)
+        except (BrokenPipeError, OSError):
+            pass
+        self.proc.join(timeout=10)
+        if self.proc.is_alive():
+            self.proc.kill()
+
+
 def benchmark(params: Mapping[str, Any], trainer: Mapping[str, Any], rounds: int = 6, steps: int = 3,
-              warmup: int = 1, compile: bool = False, budget_s: float | None = 60.0) -> dict[str, Any]:
+              warmup: int = 1, compile: bool = False, budget_s: float | None = 60.0,
+              isolate: bool = True) -> dict[str, Any]:
     """Baseline and recipe timed in up to ``rounds`` alternating rounds of ``steps`` steps each;
     no round starts once ``budget_s`` seconds of rounds have passed (at least one runs), so the
-    benchmark ends in bounded time on a loaded machine."""
+    benchmark ends in bounded time on a loaded machine. ``isolate``: each in its own process
+    (torch threads: this process's ``torch.get_num_threads()``)."""
     recipe = {"precision": trainer.get("precision", "fp32"), "channels_last": bool(trainer.get("channels_last", False)),
               "batch_size": int(trainer.get("batch_size", 8))}
-    runs = {"baseline": _Recipe(params, **BASELINE), "recipe": _Recipe(params, **recipe, compile=compile)}
-    for r in runs.values():
-        r.steps(warmup)
-    rates: dict[str, list[float]] = {k: [] for k in runs}
-    t0 = time.perf_counter()
-    for _ in range(rounds):
-        for k, r in runs.items():
-            rates[k].append(r.steps(steps))
-        if budget_s is not None and time.perf_counter() - t0 > budget_s:
-            break
-    base, new = statistics.median(rates["baseline"]), statistics.median(rates["recipe"])
     threads = torch.get_num_threads()
+    side = _Isolated if isolate else _InProcess
+    runs = {"baseline": side(params, threads, BASELINE), "recipe": side(params, threads, {**recipe, "compile": compile})}
+    try:
+        for r in runs.values():
+            r.call("steps", warmup)
+        rates: dict[str, list[float]] = {k: [] for k in runs}
+        t0 = time.perf_counter()
+        for _ in range(rounds):
+            for k, r in runs.items():
+                rates[k].append(r.call("steps", steps))
+            if budget_s is not None and time.perf_counter() - t0 > budget_s:
+                break
+        precisions = {k: r.call("precision") for k, r in runs.items()}
+        flops = runs["recipe"].call("flops_per_sample")
+    finally:
+        for r in runs.values():
+            r.close()
+    base, new = statistics.median(rates["baseline"]), statistics.median(rates["recipe"])
+    probe = make_policy("mt_act", params, IDENTITY_STATS)
     out: dict[str, Any] = {
-        "config": config_to_dict(runs["recipe"].policy.config),
-        "n_parameters": sum(p.numel() for p in runs["recipe"].policy.parameters()),
+        "machine": machine_info(),
+        "isolated": isolate,
+        "config": config_to_dict(probe.config),
+        "n_parameters": sum(p.numel() for p in probe.parameters()),
         "threads": threads,
         "baseline": BASELINE,
-        "recipe": {**recipe, "precision_resolved": runs["recipe"].precision, "compiled": compile},
+        "baseline_precision": precisions["baseline"],
+        "recipe": {**recipe, "precision_resolved": precisions["recipe"], "compiled": compile},
         "baseline_samples_per_s": base,
         "samples_per_s": new,
         "ratio": new / base,
         "rounds": rates,
     }
-    flops = runs["recipe"].flops_per_sample()
     out["flops_per_sample"] = flops
-    for k, r in runs.items():
-        peak = peak_flops(r.precision, threads)
+    for k in runs:
+        peak = peak_flops(precisions[k], threads)
         sps = base if k == "baseline" else new
         out[f"{k}_peak_flops"] = peak
         out[f"{k}_peak_fraction"] = None if peak is None else flops * sps / peak
@@ -241,6 +319,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--budget-s", type=float, default=60.0,
                         help="start no timing round after this many seconds (the run ends in bounded time)")
     parser.add_argument("--compile", action="store_true", help="also torch.compile the recipe's loss")
+    parser.add_argument("--same-process", action="store_true",
+                        help="time both in this process (default: each in a process of its own)")
     parser.add_argument("--loader", nargs="*", default=None, metavar="DIR",
                         help="also time the data loader alone on these RoboSet folders")
     parser.add_argument("--act", action="store_true", help="also time act() in fp32 and in the recipe's precision")
@@ -255,7 +335,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if threads:
         torch.set_num_threads(int(threads))
     params = dict(study["policies"]["mt_act"])
-    out = benchmark(params, trainer, args.rounds, args.steps, compile=args.compile, budget_s=args.budget_s)
+    out = benchmark(params, trainer, args.rounds, args.steps, compile=args.compile, budget_s=args.budget_s,
+                    isolate=not args.same_process)
     if args.loader is not None:
         out["loader_data"] = list(args.loader)
         out["loader_samples_per_s"] = loader_samples_per_s(args.loader, study, int(trainer["batch_size"]))
@@ -266,8 +347,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.json:
         print(json.dumps(out, indent=2))
     else:
+        print(f"machine: {out['machine']['cpu_model']} ({out['machine']['cpu_kind']}), {out['threads']} threads")
         print(f"baseline (fp32, batch 8): {out['baseline_samples_per_s']:.1f} samples/s")
-        print(f"recipe {out['recipe']}: {out['samples_per_s']:.1f} samples/s  (x{out['ratio']:.2f})")
+        print(f"recipe {out['recipe']} ({out['recipe']['precision_resolved']}): {out['samples_per_s']:.1f} "
+              f"samples/s  (x{out['ratio']:.2f})")
         print(f"{out['flops_per_sample'] / 1e9:.2f} GFLOP per sample; peak share "
               f"{out['baseline_peak_fraction']} / {out['recipe_peak_fraction']}")
     return 0

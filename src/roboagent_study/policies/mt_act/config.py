@@ -66,6 +66,13 @@ class MTACTConfig:
             positions; True repeats the same per-camera embedding for every view, as the release
             does (cameras are then distinguishable by content only).
 
+    Training-time image augmentation (a deviation from the paper, which has none beyond its
+    semantic augmentations)
+        random_shift: every camera view of a training batch is shifted by a random integer offset
+            of up to this many pixels along each axis, border repeated (DrQ's random shift,
+            ``policies.image_aug``); 0 (the paper) turns it off. Validation and rollouts are
+            never shifted.
+
     CVAE
         use_vae: encode the action chunk into a latent style z during training (the paper).
             False feeds a zero latent always (a deterministic policy, no KL term).
@@ -106,6 +113,8 @@ class MTACTConfig:
     first_layer_only_bug: bool = False
     pos_embed_per_camera: bool = False
 
+    random_shift: int = 0
+
     use_vae: bool = True
     latent_dim: int = 32
     n_vae_encoder_layers: int = 4
@@ -123,6 +132,7 @@ class MTACTConfig:
         need_ints(self, ("action_dim", "qpos_dim", "lang_dim", "n_cameras", "chunk_size", "dim_model", "n_heads",
                          "dim_feedforward", "n_encoder_layers", "n_decoder_layers", "latent_dim",
                          "n_vae_encoder_layers"))
+        need_ints(self, ("random_shift",), minimum=0)
         need_bools(self, ("use_language", "film", "stem_maxpool", "pre_norm", "first_layer_only_bug",
                           "pos_embed_per_camera", "use_vae", "vae_encode_qpos"))
         need_image_hw(self.image_hw)

@@ -53,6 +53,7 @@ from roboagent_study.policies.base import (
     check_batch_shapes,
     stack_observation,
 )
+from roboagent_study.policies.image_aug import random_shift
 from roboagent_study.policies.mt_act.config import MTACTConfig
 from roboagent_study.policies.registry import register_policy
 from roboagent_study.policies.temporal_aggregation import ActionChunkExecutor
@@ -398,9 +399,10 @@ class MTACTPolicy(Policy):
         actions = batch[ACTIONS].to(dev, torch.float32)
         pad = batch[ACTION_PAD].to(dev, torch.bool)
         lang = batch[LANG].to(dev, torch.float32) if self.config.use_language else None
-        pred, mu, logvar = self.model(
-            batch[IMAGES].to(dev), batch[QPOS].to(dev, torch.float32), lang, actions, pad
-        )
+        images = batch[IMAGES].to(dev)
+        if self.training and self.config.random_shift:  # training batches only (not validation)
+            images = random_shift(images, self.config.random_shift)
+        pred, mu, logvar = self.model(images, batch[QPOS].to(dev, torch.float32), lang, actions, pad)
         # The loss in fp32 also when the forward ran under bf16 autocast (no-op in fp32).
         pred = pred.float()
         mu, logvar = (None, None) if mu is None else (mu.float(), logvar.float())
