@@ -83,8 +83,8 @@ stages:
     outs:
       - build/params
 
-  collect:
-    cmd: roboagent-study collect
+  collect:                      # the data depend on the params alone; the call's wall time goes to results/timings
+    cmd: roboagent-study collect --timings results/timings/collect.json
     deps:
       - build/params/collect.json
       - src/roboagent_study/__init__.py
@@ -95,6 +95,9 @@ stages:
       - src/roboagent_study/data
     outs:
       - data/roboset_sim
+    metrics:                    # wall time, demonstrations per minute (read by the report; no stage's dep)
+      - results/timings/collect.json:
+          cache: false
 
   dataset_report:
     cmd: roboagent-study notebook 01_dataset
@@ -122,6 +125,7 @@ stages:
   augment:                      # the augmented copies of the demonstrations (training data)
     cmd: >-
       roboagent-study augment data/roboset_sim data/augmented --params params.yaml --no-progress
+      --timings results/timings/augment.json
     deps:
       - build/params/augment.json
       - data/roboset_sim
@@ -133,13 +137,17 @@ stages:
       - src/roboagent_study/augment
     outs:
       - data/augmented:
-          persist: true       # an interrupted run resumes (the folder records its settings and runs)
+          persist: true       # an interrupted run resumes (the folder records the settings that painted it)
+      - results/timings/augment.json:   # one entry per run (a resumed run adds one); no stage's dep
+          cache: false
+          persist: true
 
   augmentation_report:          # mask quality, the augmentation figure, the augment stage's throughput
     cmd: roboagent-study notebook 02_augmentation
     deps:
       - build/params/augmentation_report.json
-      - data/augmented        # its files and augment_log.json (the augment stage's runs)
+      - data/augmented        # its files (the augment stage's run log, results/timings/augment.json, is read
+                              # for the throughput shown and written to timing.json, not a dep: times only)
       - notebooks/02_augmentation.py
       - src/roboagent_study/__init__.py
       - src/roboagent_study/constants.py
@@ -167,12 +175,14 @@ stages:
       - results/augmentation/details.json:   # per camera, per task, the augment stage's record, the config
           cache: false
       - results/augmentation/gallery.npz
+      - results/augmentation/timing.json:    # speeds and times (the stage's and the augment stage's); no stage's dep
+          cache: false
     metrics:                    # the headline numbers only (scalars); the rest in details.json
       - results/augmentation/metrics.json:
           cache: false
 
   collect_plasticity:           # the held-out new task's demonstrations (plasticity)
-    cmd: roboagent-study collect --section plasticity.collect
+    cmd: roboagent-study collect --section plasticity.collect --timings results/timings/collect_plasticity.json
     deps:
       - build/params/collect_plasticity.json
       - src/roboagent_study/__init__.py
@@ -183,11 +193,14 @@ stages:
       - src/roboagent_study/data
     outs:
       - data/plasticity
+    metrics:
+      - results/timings/collect_plasticity.json:
+          cache: false
 
   augment_plasticity:
     cmd: >-
       roboagent-study augment data/plasticity data/plasticity_aug --params params.yaml
-      --section plasticity.augment --no-progress
+      --section plasticity.augment --no-progress --timings results/timings/augment_plasticity.json
     deps:
       - build/params/augment_plasticity.json
       - data/plasticity
@@ -199,6 +212,8 @@ stages:
       - src/roboagent_study/augment
     outs:
       - data/plasticity_aug
+      - results/timings/augment_plasticity.json:
+          cache: false
 
   train:
     foreach: ${runs}
@@ -564,9 +579,9 @@ stages:
       - results/augmentation/details.json
       - results/dataset
       - results/videos                              # the GIFs REPORT.md shows
-      - data/roboset_sim/collect_summary.json       # the stage-time table reads the collections' logs
-      - data/plasticity/collect_summary.json
-      - data/plasticity_aug/augment_log.json
+      - data/roboset_sim/collect_summary.json       # SUMMARY's dataset sizes (the stage-time table also reads
+      - data/plasticity/collect_summary.json        # results/timings/*.json: times only, no dep, so a re-run's
+                                                    # new wall times re-run nothing)
       # the figures REPORT.md links (the notebooks 03-06 write them)
       - results/figures/training_curves.png
       - results/figures/training_time.png

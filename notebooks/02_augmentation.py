@@ -37,7 +37,9 @@ gallery_cameras = measure["gallery_cameras"]
 # segmenter prompted at the end-effector, background regions that overlap neither, repainted from
 # text prompts and kept consistent through each trajectory. The `augment` stage
 # (`roboagent-study augment`) wrote the augmented data set; this notebook measures the masks on
-# freshly recorded demonstrations, reads the stage's log and draws the figures.
+# freshly recorded demonstrations, reads the stage's log and draws the figures. Its measures go to
+# `metrics.json`, `details.json` and `rows.json` (the same bytes on every re-run); speeds and times
+# to `timing.json`, which no stage depends on.
 
 # %%
 import json
@@ -50,9 +52,11 @@ from roboagent_study.analysis.figures import save_figure
 from roboagent_study.augment.config import AugmentConfig
 from roboagent_study.augment.gallery import make_gallery, save_gallery
 from roboagent_study.augment.measure import record_episode
-from roboagent_study.augment.metrics import jsonable, measure_trial, split_headline, summarise, summarise_by
+from roboagent_study.augment.metrics import (jsonable, measure_trial, split_headline, split_timings, summarise,
+                                            summarise_by)
 from roboagent_study.augment.pipeline import make_backends
-from roboagent_study.augment.runner import LOG_FILE, throughput
+from roboagent_study.augment.runner import read_log, throughput
+from roboagent_study.data.files import timings_path, write_json_atomic
 from roboagent_study.data.roboset import iter_trials
 
 results = Path(results_dir)
@@ -70,12 +74,12 @@ def num(value, spec=".2f"):
 # ## The augmented data set: what the augment stage wrote, and how fast
 
 # %%
-log_path = out_dir / LOG_FILE
+log_path = timings_path("augment")    # the augment stage's run log (dvc.yaml: --timings)
 if not log_path.is_file():
     raise FileNotFoundError(f"{log_path} is missing: the augment stage (dvc repro augment) writes the data set "
                             f"and its log before this notebook runs")
-log = json.loads(log_path.read_text())
-speed = throughput(out_dir)   # every logged run: a resumed run counts its earlier segments
+log = read_log(log_path)
+speed = throughput(log_path)   # every logged run: a resumed run counts its earlier segments
 # the stage's record: its runs into out_dir added up (read by the report's stage-time table)
 dataset_run = {"runs": len(log), "written": sum(r["written"] for r in log), "frames": speed["frames"],
                "seconds": speed["seconds"], "frames_per_s": speed["frames_per_s"]}
@@ -109,13 +113,15 @@ per_task = summarise_by(rows, "task")
 print(json.dumps(jsonable(measured), indent=1))
 
 # %%
-(results / "rows.json").write_text(json.dumps(jsonable(rows), indent=1))
 metrics = {**measured, "per_task": per_task, "dataset_run": dataset_run, "dataset_throughput": speed,
            "dataset_frames_per_s": speed["frames_per_s"], "dataset_frames": frames_now,
            "dataset_files": len(copies), "dataset_minutes": round(minutes, 2), "config": cfg.to_dict()}
-headline, details = split_headline(metrics)   # DVC shows metrics.json: its scalars only
-(results / "metrics.json").write_text(json.dumps(jsonable(headline), indent=1))
-(results / "details.json").write_text(json.dumps(jsonable(details), indent=1))
+measures, timings = split_timings(metrics)     # speeds and times: timing.json, read by no stage
+headline, details = split_headline(measures)   # DVC shows metrics.json: its scalars only
+write_json_atomic(results / "rows.json", jsonable({k: v for k, v in rows.items() if k != "timing"}))
+write_json_atomic(results / "metrics.json", jsonable(headline))
+write_json_atomic(results / "details.json", jsonable(details))
+write_json_atomic(results / "timing.json", jsonable({**timings, "rows": rows["timing"]}))
 
 # %% [markdown]
 # ## How good the masks are

@@ -20,6 +20,7 @@ from roboagent_study.analysis import captions, claims, generations, outputs, pro
 from roboagent_study.analysis.figures import save_and_show, save_table, show_markdown
 from roboagent_study.augment.commands import PIPELINE_KEYS
 from roboagent_study.augment.config import AugmentConfig
+from roboagent_study.data.files import timings_path
 from roboagent_study.params import load_params
 from roboagent_study.reference import paper_numbers
 
@@ -54,10 +55,10 @@ tables["budgets"] = study.budget_table(params, training)
 plasticity = params.get("plasticity") or {}
 tables["run_times"] = study.stage_times(
     training, study.load_eval_timings(out / "evaluation"),
-    study.read_json(Path(params["augment"]["results"]) / "details.json"),   # its `dataset_run`
-    study.read_json(Path(params["collect"]["out"]) / "collect_summary.json"),
-    extra=[*study.plasticity_times(study.read_json(Path(plasticity["collect"]["out"]) / "collect_summary.json"),
-                                   study.read_json(Path(plasticity["augment"]["out"]) / "augment_log.json")),
+    study.read_json(Path(params["augment"]["results"]) / "timing.json"),   # its `dataset_run`
+    study.read_json(timings_path("collect", out)),   # the data stages' times: apart from the data (no deps)
+    extra=[*study.plasticity_times(study.read_json(timings_path("collect_plasticity", out)),
+                                   study.read_json(timings_path("augment_plasticity", out))),
            *study.search_times(tables["search"])])
 
 # %% [markdown]

@@ -31,7 +31,11 @@ def test_augment_stage_is_the_cli_and_resumes():
     stages = _stages()
     augment = stages["augment"]
     assert augment["cmd"].split()[:4] == ["roboagent-study", "augment", "data/roboset_sim", "data/augmented"]
-    assert augment["outs"] == [{"data/augmented": {"persist": True}}]
+    assert augment["outs"] == [{"data/augmented": {"persist": True}},   # the run log: outside the data, times only
+                               {"results/timings/augment.json": {"cache": False, "persist": True}}]
+    assert augment["cmd"].split()[-2:] == ["--timings", "results/timings/augment.json"]
+    assert not [s for s in stages.values() for d in s.get("deps", []) if "timings" in str(d)], \
+        "no stage depends on a timing file: a re-run's new wall times must re-run nothing"
     report = stages["augmentation_report"]
     assert report["cmd"] == "roboagent-study notebook 02_augmentation" and "data/augmented" in report["deps"]
     assert {o for o in _outs(report) if o.startswith("results/augmentation/")} >= {
@@ -57,17 +61,23 @@ def test_notebook_reads_the_stage_log_and_fills_a_paragraph_above_every_figure(t
     monkeypatch.chdir(root)
     monkeypatch.setenv("MUJOCO_GL", "egl")
     monkeypatch.delenv("ROBOAGENT_SCALE", raising=False)
-    with pytest.raises(Exception, match=r"augment_log.json is missing: the augment stage"):
+    with pytest.raises(Exception, match=r"timings/augment.json is missing: the augment stage"):
         run_notebook("02_augmentation")   # no data set: refused before any measuring
     log = [{"frames": 90, "seconds": 20.0, "workers": 2, "written": 3, "at": "t0"},
            {"frames": 30, "seconds": 4.0, "workers": 2, "written": 1, "at": "t1"}]   # a resumed run
     (root / "data" / "augmented").mkdir(parents=True)
-    (root / "data" / "augmented" / "augment_log.json").write_text(json.dumps(log))
+    (root / "results" / "timings").mkdir(parents=True)
+    (root / "results" / "timings" / "augment.json").write_text(json.dumps(log))
     nb = json.loads(run_notebook("02_augmentation").read_text())
 
     results = root / "results" / "augmentation"
-    details, metrics = (json.loads((results / f).read_text()) for f in ("details.json", "metrics.json"))
-    assert details["dataset_run"] == {"runs": 2, "written": 4, "frames": 120, "seconds": 24.0, "frames_per_s": 5.0}
+    details, metrics, timing = (json.loads((results / f).read_text())
+                                for f in ("details.json", "metrics.json", "timing.json"))
+    assert timing["dataset_run"] == {"runs": 2, "written": 4, "frames": 120, "seconds": 24.0, "frames_per_s": 5.0}
+    assert timing["dataset_frames_per_s"] == 5.0 and timing["frames_per_s"] > 0 and timing["rows"]
+    # the measures hold no speed or time: a re-run writes the same bytes
+    assert not {"frames_per_s", "dataset_run", "dataset_minutes", "dataset_frames_per_s"} & {*metrics, *details}
+    assert all("frames_per_s" not in m for m in details["per_task"].values())
     assert not list((root / "data" / "augmented").rglob("*.h5")), "the notebook wrote training data"
     outputs = [o for c in nb["cells"] if c["cell_type"] == "code" for o in c.get("outputs", [])]
     assert not [o for o in outputs if o.get("output_type") == "error"]

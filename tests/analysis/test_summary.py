@@ -38,13 +38,15 @@ def _results(root, successes=7):
     aug = root / "results" / "augmentation"
     aug.mkdir(parents=True)
     (aug / "metrics.json").write_text(json.dumps({"robot_mask_iou": 0.9912, "object_mask_iou": 0.5, "robot_preservation": 1.0,
-                                                  "temporal_mask_iou": 0.8, "dataset_frames": 1234,
-                                                  "dataset_frames_per_s": 50.0, "dataset_minutes": 0.41,
-                                                  "dataset_run": {"seconds": 24.6, "frames": 1234}}))
+                                                  "temporal_mask_iou": 0.8, "dataset_frames": 1234}))
+    (aug / "timing.json").write_text(json.dumps({"dataset_frames_per_s": 50.0, "dataset_minutes": 0.41,
+                                                 "dataset_run": {"seconds": 24.6, "frames": 1234}}))
     data = root / "data" / "roboset_sim"
     data.mkdir(parents=True)
-    (data / "collect_summary.json").write_text(json.dumps({"files": 14, "bytes": 2.5e9, "demos_kept_now": 14,
-                                                           "demos_failed_now": 1, "steps_now": 560, "wall_s_now": 90.0}))
+    (data / "collect_summary.json").write_text(json.dumps({"files": 14, "bytes": 2.5e9, "demos_kept": 14}))
+    (root / "results" / "timings").mkdir()   # the collect stage's call: times apart from the data
+    (root / "results" / "timings" / "collect.json").write_text(json.dumps(
+        {"demos_kept_now": 14, "demos_failed_now": 1, "steps_now": 560, "wall_s_now": 90.0}))
     return {"scale": "smoke", "augment": {"results": str(aug)}, "collect": {"out": str(data)},
             "plasticity": {"collect": {"out": str(root / "data" / "plasticity")}}}
 
@@ -60,6 +62,13 @@ def test_summary_holds_the_measured_figures(tmp_path):
     train = summary.summary_tables(tmp_path / "results", params)["training"].iloc[0]
     assert (train["steps"], train["minutes"], train["samples/s"], train["best val loss"]) == (150, "3.00", "44.0", "0.4500")
     assert "0.991" in text and "1,234" in text and "2.50" in text  # augmentation IoU, frames; 2.5 GB of demos
+    # the times come from the timing files, apart from the data and the measures
+    tables = summary.summary_tables(tmp_path / "results", params)
+    collection = tables["collection"].iloc[0]
+    assert (collection["files"], collection["demos kept (last call)"], collection["minutes (last call)"]) == (14, 14, "1.50")
+    assert dict(tables["augmentation"].values)["augmented frames written per second"] == "50.0"
+    stages = tables["stage_times"].set_index("stage")["seconds"]
+    assert (stages["collect"], stages["augment"]) == (90.0, 24.6)
     # the page follows the files: one more success changes the row
     _results(tmp_path / "again", successes=8)
     again = summary.write_summary(tmp_path / "again" / "results", params | {

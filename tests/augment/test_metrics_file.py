@@ -14,3 +14,14 @@ def test_split_headline_keeps_scalars_and_moves_the_nested_rest():
     assert headline == {"robot_mask_iou": 0.99, "object_mask_iou": None, "frames_per_s": 30.0, "dataset_frames": 100}
     assert set(details) == {"robot_mask_iou_per_camera", "per_task", "dataset_run", "config"}
     assert {**headline, **details} == jsonable(metrics)   # nothing lost
+
+
+def test_split_timings_moves_every_speed_out_of_the_measures():
+    from roboagent_study.augment.metrics import split_timings
+
+    metrics = {"robot_mask_iou": 0.99, "frames_per_s": 30.0, "dataset_frames": 100, "dataset_minutes": 0.5,
+               "dataset_run": {"seconds": 2.0}, "per_task": {"pick": {"robot_mask_iou": 0.9, "frames_per_s": 3.0}}}
+    measures, timings = split_timings(metrics)
+    assert measures == {"robot_mask_iou": 0.99, "dataset_frames": 100, "per_task": {"pick": {"robot_mask_iou": 0.9}}}
+    assert timings == {"frames_per_s": 30.0, "dataset_minutes": 0.5, "dataset_run": {"seconds": 2.0},
+                       "per_task": {"pick": {"frames_per_s": 3.0}}}

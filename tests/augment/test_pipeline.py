@@ -121,7 +121,8 @@ def test_runner_writes_marked_copies_resumes_and_skips_augmented(recorded, tmp_p
     src_root = tmp_path / "in"
     src = write_trials(src_root / "act" / "Pick_Butter" / "scene_1" / "demo.h5", [short], {"task_name": "pick_butter"})
     cfg = AugmentConfig(n=2, workers=1)
-    s1 = augment_dataset(src_root, src_root, cfg, progress=False)   # beside the originals
+    log = tmp_path / "timings" / "augment.json"                      # outside the data: timings only
+    s1 = augment_dataset(src_root, src_root, cfg, progress=False, log=log)   # beside the originals
     outs = [output_path(src, src_root, src_root, cfg, k) for k in range(2)]
     assert s1.written == outs and s1.frames == 12 and s1.frames_per_s > 0
     for k, p in enumerate(outs):
@@ -134,10 +135,11 @@ def test_runner_writes_marked_copies_resumes_and_skips_augmented(recorded, tmp_p
             assert getattr(back, key).tobytes() == getattr(short, key).tobytes(), key
     assert not [f for f in os.listdir(outs[0].parent) if f.endswith(".tmp")]   # atomic writes
     from roboagent_study.augment.runner import throughput
-    speed = throughput(src_root)                  # logged in the output folder, across resumed runs
+    speed = throughput(log)                       # logged beside the data, across resumed runs
     assert speed["frames"] == 12 and speed["runs"] == 1 and speed["frames_per_s"] > 0
+    assert [p.name for p in src_root.rglob("*.json")] == ["augment_settings.json"]   # no timings in the data
     mtimes = [p.stat().st_mtime_ns for p in outs]
-    s2 = augment_dataset(src_root, src_root, cfg, progress=False)   # resumes: nothing left to do
+    s2 = augment_dataset(src_root, src_root, cfg, progress=False, log=log)   # resumes: nothing left to do
     assert s2.written == [] and s2.skipped == 1 and s2.inputs == 1  # outputs are not inputs
     assert [p.stat().st_mtime_ns for p in outs] == mtimes
     outs[1].unlink()                                                 # an interrupted run
@@ -147,10 +149,12 @@ def test_runner_writes_marked_copies_resumes_and_skips_augmented(recorded, tmp_p
         assert f.attrs[ATTR_AUGMENTED]
     assert len(list(iter_trials(outs[1]))) == 1
     other = AugmentConfig(n=2, workers=1, seed=7)                    # other settings: nothing is kept
-    s4 = augment_dataset(src_root, src_root, other, progress=False)
+    s4 = augment_dataset(src_root, src_root, other, progress=False, log=log)
     assert s4.written == outs and s4.skipped == 0
     # the log describes the outputs there now: the repaint's run only (the stage's record, the report's time)
-    assert throughput(src_root) == {**throughput(src_root), "runs": 1, "frames": 12}
+    assert throughput(log) == {**throughput(log), "runs": 1, "frames": 12}
+    with pytest.raises(ValueError, match="must lie outside the output folder"):
+        augment_dataset(src_root, src_root, other, progress=False, log=src_root / "log.json")
     assert augment_dataset(src_root, src_root, other, progress=False).written == []
     fewer = augment_dataset(src_root, src_root, AugmentConfig(n=1, workers=1, seed=7), progress=False)
     assert fewer.written == [] and not outs[1].exists() and outs[0].exists()   # copies beyond n go

@@ -17,7 +17,7 @@ def collected(tmp_path_factory):
     out = tmp_path_factory.mktemp("roboset")
     cfg = CollectConfig(out=str(out), tasks=["plunge_toaster", "slide_open_drawer_l2r"], demos_per_task=1,
                         scenes=[1], image_size=(24, 40), depth=True, workers=1)
-    summary = collect(cfg, progress=False)
+    summary = collect(cfg, progress=False, timings=out.parent / f"{out.name}_timings" / "collect.json")
     return cfg, summary
 
 
@@ -36,13 +36,24 @@ def test_collect_writes_the_roboset_layout(collected):
     assert np.isfinite(trial.ctrl_arm[:-1]).all() and trial.solved == 1.0
     report = validate_path(cfg.out)
     assert report.ok, report.summary()
-    assert json.loads((Path(cfg.out) / "collect_summary.json").read_text())["files"] == 2
+    record = json.loads((Path(cfg.out) / "collect_summary.json").read_text())
+    assert record["files"] == 2 and record["demos_kept"] == 2
+    assert record["per_task"] == {t: {"kept": 1, "failed": summary["per_task"][t]["failed"]} for t in cfg.tasks}
+    # the data's record is a function of the settings: no time, speed or call counts (those go to the
+    # timing file), and not where the folder is
+    assert not [k for k in record if k.endswith("_now") or "wall" in k or "minute" in k]
+    assert "out" not in record["config"] and "workers" not in record["config"]
+    timing = json.loads((Path(cfg.out).parent / f"{Path(cfg.out).name}_timings" / "collect.json").read_text())
+    assert timing["wall_s_now"] > 0 and timing["demos_kept_now"] == 2 and timing["units_written_now"] == 2
 
 
 def test_collect_resumes(collected):
     cfg, _ = collected
+    before = (Path(cfg.out) / "collect_summary.json").read_bytes()
     again = collect(cfg, progress=False)
     assert again["units_skipped_existing"] == 2 and again["demos_kept_now"] == 0
+    # a resumed call describes the same dataset: the record reads the counts back from the files
+    assert (Path(cfg.out) / "collect_summary.json").read_bytes() == before
 
 
 def test_loader_reads_collected_demos(collected):

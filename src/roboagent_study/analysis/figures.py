@@ -1,7 +1,8 @@
 """Writing and showing the study's figures and tables: the one place notebooks save them from.
 
 Files are written atomically (a temporary file renamed into place), so an interrupted stage
-never leaves half a figure. ``show_figure`` / ``show_markdown`` put a saved figure and a
+never leaves half a figure, and without a creation date or software version (``FIGURE_METADATA``),
+so the same table gives the same bytes and an identical re-run changes nothing in git. ``show_figure`` / ``show_markdown`` put a saved figure and a
 paragraph into an executed notebook (``image/png`` and ``text/markdown`` outputs).
 """
 
@@ -17,15 +18,24 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
 
+#: Metadata each format would otherwise stamp in: the PDF's creation date (it changes every run) and
+#: the producing software's version (it changes the bytes of an unchanged figure on an upgrade).
+FIGURE_METADATA = {
+    "png": {"Software": None},
+    "pdf": {"CreationDate": None, "Creator": None, "Producer": None},
+}
+
+
 def save_figure(fig, path_without_suffix: str | Path, formats=("png", "pdf")) -> list[Path]:
-    """Write ``fig`` as PNG and PDF (atomically: temp file then rename); the paths, PNG first."""
+    """Write ``fig`` as PNG and PDF (atomically: temp file then rename; no date or version in
+    the file, ``FIGURE_METADATA``); the paths, PNG first."""
     out = []
     base = Path(path_without_suffix)
     base.parent.mkdir(parents=True, exist_ok=True)
     for fmt in formats:
         final = base.with_suffix(f".{fmt}")
         tmp = final.with_name(f".{final.name}.tmp")
-        fig.savefig(tmp, format=fmt, dpi=150, bbox_inches="tight")
+        fig.savefig(tmp, format=fmt, dpi=150, bbox_inches="tight", metadata=FIGURE_METADATA.get(fmt))
         os.replace(tmp, final)
         out.append(final)
     plt.close(fig)

@@ -194,9 +194,9 @@ def budget_table(params: Mapping[str, Any], training: pd.DataFrame) -> pd.DataFr
 
 def stage_times(training: pd.DataFrame, eval_timings: Mapping[str, Mapping], augment_metrics: Mapping | None = None,
                 collect_summary: Mapping | None = None, extra: Sequence[Mapping[str, Any]] = ()) -> pd.DataFrame:
-    """Run time per stage (seconds), with a total row: demonstration collection
-    (``collect_summary.json``'s ``wall_s_now``), augmentation (``metrics.json``'s
-    ``dataset_run.seconds``), each training run (``wall_s``), each evaluation (``elapsed_s``) and
+    """Run time per stage (seconds), with a total row: demonstration collection (the collect
+    stage's ``timings/collect.json``: ``wall_s_now``), augmentation (the augmentation's
+    ``timing.json``: ``dataset_run.seconds``), each training run (``wall_s``), each evaluation (``elapsed_s``) and
     ``extra`` records (``stage``, ``name``, ``seconds``, ``note``: e.g. ``plasticity_times``)."""
     recs = _collect_record(collect_summary, "demonstrations",
                            "the last collect call (units already on disk are not re-timed)")
@@ -220,15 +220,15 @@ def stage_times(training: pd.DataFrame, eval_timings: Mapping[str, Mapping], aug
 
 
 def _collect_record(collect_summary: Mapping | None, name: str, note: str) -> list[dict[str, Any]]:
-    """The ``stage_times`` record of a collect call (``collect_summary.json``'s ``wall_s_now``), if timed."""
+    """The ``stage_times`` record of a collect call (its timing file's ``wall_s_now``), if timed."""
     if not collect_summary or collect_summary.get("wall_s_now") is None:
         return []
     return [{"stage": "collect", "name": name, "seconds": float(collect_summary["wall_s_now"]), "note": note}]
 
 
 def plasticity_times(collect_summary: Mapping | None, augment_log: Sequence[Mapping] | None) -> list[dict[str, Any]]:
-    """``stage_times`` records of the new task's data: its collection (``collect_summary.json``)
-    and augmentation (``augment_log.json``: one entry per augment call; the calls add up)."""
+    """``stage_times`` records of the new task's data: its collection (``timings/collect_plasticity.json``)
+    and augmentation (``timings/augment_plasticity.json``: one entry per augment call; the calls add up)."""
     recs = _collect_record(collect_summary, "plasticity task",
                            f"{(collect_summary or {}).get('units_written_now', '?')} units written in the last call")
     if augment_log:

@@ -2,7 +2,8 @@
 
 Nothing in it is typed: success rates come from the evaluations' ``episodes.csv`` rows, run times
 and speeds from ``<run>_metrics.csv`` (training), ``timing.json`` (evaluation), the augmentation's
-``metrics.json`` and the collections' ``collect_summary.json``. The ``report`` stage rewrites it;
+``metrics.json`` and ``timing.json``, the collections' ``collect_summary.json`` (sizes) and the
+data stages' timing files (``timings/<stage>.json``). The ``report`` stage rewrites it;
 the README links to it instead of quoting numbers that would drift from the results.
 """
 
@@ -18,6 +19,7 @@ import pandas as pd
 
 from roboagent_study.analysis import study
 from roboagent_study.analysis.report import write_report
+from roboagent_study.data.files import timings_path
 from roboagent_study.evaluation import metrics
 
 SUMMARY_MD = "SUMMARY.md"
@@ -110,16 +112,27 @@ def summary_tables(results_dir: str | os.PathLike, params: Mapping[str, Any]) ->
     root = Path(results_dir)
     rows = study.load_rows(root / "evaluation")
     timings = study.load_eval_timings(root / "evaluation")
-    aug = study.read_json(Path(params["augment"]["results"]) / "metrics.json")
-    collects = {"demonstrations": study.read_json(Path(params["collect"]["out"]) / "collect_summary.json")}
+    aug_dir = Path(params["augment"]["results"])
+    aug_timing = study.read_json(aug_dir / "timing.json")   # speeds apart from the measures (re-runs differ)
+    aug = _merged(study.read_json(aug_dir / "metrics.json"), aug_timing)
+    collects = {"demonstrations": _merged(study.read_json(Path(params["collect"]["out"]) / "collect_summary.json"),
+                                          study.read_json(timings_path("collect", root)))}
     plasticity = (params.get("plasticity") or {}).get("collect") or {}
     if plasticity.get("out"):
-        collects["plasticity task"] = study.read_json(Path(plasticity["out"]) / "collect_summary.json")
-    stages = study.stage_times(study.training_times(root / "training"), timings, aug, collects["demonstrations"])
+        collects["plasticity task"] = _merged(study.read_json(Path(plasticity["out"]) / "collect_summary.json"),
+                                              study.read_json(timings_path("collect_plasticity", root)))
+    stages = study.stage_times(study.training_times(root / "training"), timings, aug_timing,
+                               study.read_json(timings_path("collect", root)))
     return {"success": success_table(rows), "activities": activity_table(rows),
             "training": training_table(root / "training"), "evaluation_speed": evaluation_speed_table(timings),
             "augmentation": augmentation_table(aug), "collection": collection_table(collects),
             "stage_times": stages}
+
+
+def _merged(*parts: Mapping | None) -> dict | None:
+    """The files' keys together (a dataset's record and its stage's timings); None if none is there."""
+    have = [p for p in parts if p]
+    return {k: v for p in have for k, v in p.items()} if have else None
 
 
 def _md(df: pd.DataFrame) -> str:
@@ -144,7 +157,8 @@ def render_summary(tables: Mapping[str, pd.DataFrame], scale: str) -> str:
         _md(tables["evaluation_speed"]),
         "## Augmentation", "", "From `augmentation/metrics.json` (masks measured against simulator segmentation).", "",
         _md(tables["augmentation"]),
-        "## Demonstrations", "", "From the datasets' `collect_summary.json`.", "",
+        "## Demonstrations", "", "From the datasets' `collect_summary.json` and the collect stages' "
+        "`timings/<stage>.json` (the last call).", "",
         _md(tables["collection"]),
         "## Run time", "",
         f"The measured stages took {total / 60:.1f} minutes in all (per stage: `tables/run_times.csv`).", ""])

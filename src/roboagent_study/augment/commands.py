@@ -38,6 +38,9 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--section", default=None, metavar="DOTTED",
                    help="with --params: a section merged over `augment` (e.g. plasticity.augment)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--timings", type=Path, default=None, metavar="JSON",
+                   help="append this run's frames and seconds to this log (outside OUT_DIR, whose files "
+                        "depend on the inputs and settings alone)")
     p.set_defaults(handler=_augment)
 
 
@@ -74,6 +77,6 @@ def _augment(args: argparse.Namespace) -> int:
     cfg = config_from_args(args)  # validated before any work starts
     if not args.in_dir.exists():
         raise FileNotFoundError(f"input does not exist: {args.in_dir}")
-    summary = augment_dataset(args.in_dir, args.out_dir, cfg, progress=not args.no_progress)
+    summary = augment_dataset(args.in_dir, args.out_dir, cfg, progress=not args.no_progress, log=args.timings)
     print(json.dumps(summary.to_dict()))
     return 0

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..data.files import write_npz
 from .config import AugmentConfig
 from .pipeline import Backends, analyse_trial, augment_copy
 
@@ -52,8 +53,8 @@ def save_gallery(path: str | os.PathLike, gallery: dict) -> Path:
         for i, (prompt, ims) in enumerate(gallery[mode]):
             meta[mode].append(prompt)
             arrays.update({f"{mode}/{i}/{c}": im for c, im in ims.items()})
-    np.savez_compressed(path, meta=np.array(json.dumps(meta)), **arrays)
-    return path
+    # a fixed zip date and key order: the same gallery gives the same bytes (np.savez stamps the time)
+    return write_npz(path, {"meta": np.array(json.dumps(meta, sort_keys=True)), **arrays})
 
 
 def load_gallery(path: str | os.PathLike) -> dict:

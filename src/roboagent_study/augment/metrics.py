@@ -161,6 +161,23 @@ def jsonable(obj):
     return obj
 
 
+#: Keys of the augmentation's metrics that are speeds or times: they go to a timing file of their
+#: own (``split_timings``), so the metrics the report reads are the same on every re-run.
+TIMING_KEYS = ("frames_per_s", "dataset_run", "dataset_throughput", "dataset_frames_per_s", "dataset_minutes")
+
+
+def split_timings(metrics: dict) -> tuple[dict, dict]:
+    """(measures, timings): ``TIMING_KEYS`` moved out of ``metrics``, at the top level and in each
+    entry of ``per_task``; the rest is a function of the data and settings alone."""
+    measures = {k: v for k, v in metrics.items() if k not in TIMING_KEYS}
+    timings = {k: metrics[k] for k in TIMING_KEYS if k in metrics}
+    if isinstance(metrics.get("per_task"), dict):
+        measures["per_task"] = {t: {k: v for k, v in m.items() if k not in TIMING_KEYS}
+                                for t, m in metrics["per_task"].items()}
+        timings["per_task"] = {t: {k: m[k] for k in TIMING_KEYS if k in m} for t, m in metrics["per_task"].items()}
+    return measures, timings
+
+
 def split_headline(metrics: dict) -> tuple[dict, dict]:
     """(headline, details) of the augment stage's results: the top-level scalars (mask IoUs,
     preservation, temporal consistency, frames/s, the dataset's size and speed) for

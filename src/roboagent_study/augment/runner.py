@@ -8,6 +8,11 @@ originals and a dataset reading the folder sees both. Files are written atomical
 up where an interrupted run stopped. Inputs that are themselves augmented are never augmented
 again. The output folder records the settings that painted it (``augment_settings.json``): a rerun
 with other settings recomputes every output instead of keeping copies painted the old way.
+
+The output folder holds only what the inputs and settings determine (the same bytes on a re-run).
+What a run took goes to a log outside it (``log``; the DVC stages use
+``results/timings/<stage>.json``): one entry per run, so that the throughput of a run that was
+interrupted and resumed is still known (``throughput``).
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ import json
 import multiprocessing as mp
 import os
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -32,6 +38,7 @@ from ..data.roboset import (
     read_file_attrs,
     write_trials,
 )
+from ..data.files import write_json_atomic
 from .config import AugmentConfig
 from .pipeline import ATTR_COPY, Backends, analyse_trial, augment_copy, make_backends
 
@@ -70,10 +77,7 @@ def settings_changed(out_root: Path, cfg: AugmentConfig) -> bool:
 
 
 def _write_settings(out_root: Path, cfg: AugmentConfig) -> None:
-    out_root.mkdir(parents=True, exist_ok=True)
-    tmp = out_root / f".{SETTINGS_FILE}.tmp"
-    tmp.write_text(json.dumps(painting_settings(cfg), indent=1, sort_keys=True))
-    os.replace(tmp, out_root / SETTINGS_FILE)
+    write_json_atomic(out_root / SETTINGS_FILE, painting_settings(cfg))
 
 
 @dataclass
@@ -210,13 +214,22 @@ def _run_job(job: FileJob) -> dict:
 
 
 def augment_dataset(in_root: str | os.PathLike, out_root: str | os.PathLike, cfg: AugmentConfig,
-                    progress: bool = True) -> AugmentSummary:
-    """Augment every RoboSet file under ``in_root`` into ``out_root`` (see the module docstring)."""
+                    progress: bool = True, log: str | os.PathLike | None = None) -> AugmentSummary:
+    """Augment every RoboSet file under ``in_root`` into ``out_root`` (see the module docstring);
+    a run that wrote something appends its frames and seconds to the JSON list at ``log``."""
     from tqdm import tqdm
 
     in_root, out_root = Path(in_root), Path(out_root)
     if not in_root.exists():
         raise FileNotFoundError(f"input folder does not exist: {in_root}")
+    log = Path(log) if log is not None else None
+    if log is not None and log.resolve().is_relative_to(out_root.resolve()):
+        raise ValueError(f"the run log {log} must lie outside the output folder {out_root}: the folder holds "
+                         f"only what the inputs and settings determine")
+    stale_log = out_root / LEGACY_LOG_FILE
+    if stale_log.is_file():   # written by earlier versions into the data: timings live in `log` now
+        warnings.warn(f"removing {stale_log}: run timings are logged outside the data folder", stacklevel=2)
+        stale_log.unlink()
     start = time.perf_counter()
     summary = AugmentSummary()
     if not cfg.overwrite and settings_changed(out_root, cfg):
@@ -226,8 +239,8 @@ def augment_dataset(in_root: str | os.PathLike, out_root: str | os.PathLike, cfg
         summary.seconds = time.perf_counter() - start
         return summary
     _write_settings(out_root, cfg)
-    if cfg.overwrite:  # every output is painted anew: the earlier runs' log no longer describes them
-        (out_root / LOG_FILE).unlink(missing_ok=True)
+    if cfg.overwrite and log is not None:  # every output is painted anew: the earlier runs' log no longer describes them
+        log.unlink(missing_ok=True)
     workers = min(cfg.num_workers, len(jobs))
     bar = tqdm(total=len(jobs), desc="augment", unit="file", disable=not progress)
     pool = None
@@ -256,30 +269,34 @@ def augment_dataset(in_root: str | os.PathLike, out_root: str | os.PathLike, cfg
         if pool is not None:  # an error: stop the workers
             pool.terminate()
     summary.seconds = time.perf_counter() - start
-    _log_run(out_root, summary, workers)
+    if log is not None:
+        _log_run(log, summary, workers)
     return summary
 
 
-LOG_FILE = "augment_log.json"
+#: Where earlier versions kept the run log: inside the output folder (a rerun changed its hash).
+LEGACY_LOG_FILE = "augment_log.json"
 
 
-def _log_run(out_root: Path, summary: AugmentSummary, workers: int) -> None:
-    """Append this run's counts to the output folder's log, so that the throughput of a run
-    that was interrupted and resumed is still known (``throughput``)."""
-    path = out_root / LOG_FILE
-    runs = json.loads(path.read_text()) if path.is_file() else []
+def read_log(log: str | os.PathLike) -> list[dict]:
+    """The runs logged at ``log`` (``[]`` when there is none yet)."""
+    path = Path(log)
+    return json.loads(path.read_text()) if path.is_file() else []
+
+
+def _log_run(log: Path, summary: AugmentSummary, workers: int) -> None:
+    """Append this run's counts to ``log``, so that the throughput of a run that was interrupted
+    and resumed is still known (``throughput``)."""
+    runs = read_log(log)
     runs.append({"frames": summary.frames, "seconds": round(summary.seconds, 3), "workers": workers,
                  "written": len(summary.written), "at": time.strftime("%Y-%m-%dT%H:%M:%S")})
-    tmp = path.with_name(f".{LOG_FILE}.tmp")
-    tmp.write_text(json.dumps(runs, indent=1))
-    os.replace(tmp, path)
+    write_json_atomic(log, runs)
 
 
-def throughput(out_root: str | os.PathLike) -> dict:
-    """Augmented frames written and seconds spent over every logged run of ``out_root``, and the
+def throughput(log: str | os.PathLike) -> dict:
+    """Augmented frames written and seconds spent over every run logged at ``log``, and the
     frames per second they give (0 when nothing was written yet)."""
-    path = Path(out_root) / LOG_FILE
-    runs = [r for r in (json.loads(path.read_text()) if path.is_file() else []) if r["frames"]]
+    runs = [r for r in read_log(log) if r["frames"]]
     frames, seconds = sum(r["frames"] for r in runs), sum(r["seconds"] for r in runs)
     return {"runs": len(runs), "frames": frames, "seconds": round(seconds, 3),
             "frames_per_s": round(frames / seconds, 3) if seconds else 0.0}

@@ -4,7 +4,13 @@ Work is split into *units*: one (task, scene) pair whose demonstrations go to on
 recording session of the real dataset. Units run in worker processes (each keeps one world
 and one renderer), a unit whose file exists is skipped (resume), and files appear only when
 complete (``write_trials`` is atomic). Only successful demonstrations are kept; failures are
-counted and replaced by further seeds.
+counted (in the file's ``collect_failed_attempts`` attribute) and replaced by further seeds.
+
+The dataset folder holds only what its inputs determine: the files and ``collect_summary.json``
+(the config, per-task kept / failed counts, files and bytes), the same bytes whether the folder
+was written in one call or resumed. What a call took (wall time, demonstrations per minute, what
+it wrote and skipped) goes to a timing file outside the data (``--timings``; the DVC stages use
+``results/timings/<stage>.json``), so re-collecting never changes the data's hash.
 
 Seeds: demonstration ``k`` of (task, scene) uses seed ``hash(task, scene, k)`` in [0, 1e6);
 evaluation seeds start at 1e7, so the two never meet.
@@ -12,23 +18,30 @@ evaluation seeds start at 1e7, so the two never meet.
 
 from __future__ import annotations
 
-import json
 import os
 import time
 import zlib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+import h5py
 import numpy as np
 
-from ..constants import CAMERAS, CONTROL_HZ
+from ..constants import CAMERAS, CONTROL_HZ, CTRL_ARM
+from .files import write_json_atomic
 from .roboset import (ATTR_ACTIVITY, ATTR_INSTRUCTION, ATTR_LEVEL, ATTR_SCENE, ATTR_SEED, ATTR_SKILL,
-                      ATTR_TASK, ATTR_TRAJECTORY_ID, TrialData, trial_path, write_trials)
+                      ATTR_TASK, ATTR_TRAJECTORY_ID, DATA_GROUP, TrialData, list_trials, trial_path, write_trials)
 
 TRAIN_SEED_LIMIT = 1_000_000
 #: Pick and Place get this many times more demonstrations than other skills, so that they make
 #: up about 40% of the trajectories as in the paper's dataset.
 PICK_PLACE_WEIGHT = 1.5
+#: The dataset's record, in its folder: a function of the config alone (no timings).
+SUMMARY_FILE = "collect_summary.json"
+#: File attribute: the expert's failed attempts while the file's demonstrations were recorded.
+ATTR_FAILED_ATTEMPTS = "collect_failed_attempts"
+#: Config fields that do not change the data (left out of the summary).
+_NEUTRAL_FIELDS = ("out", "workers")
 
 
 @dataclass
@@ -233,7 +246,7 @@ def run_unit(unit: Unit, base_seed: int, max_attempts: int) -> dict:
         write_trials(unit.path, trials, {
             ATTR_TASK: task.name, ATTR_INSTRUCTION: task.instruction, ATTR_SKILL: task.skill,
             ATTR_ACTIVITY: task.activities[0] if task.activities else "", ATTR_SCENE: unit.scene,
-            ATTR_LEVEL: "train"})
+            ATTR_LEVEL: "train", ATTR_FAILED_ATTEMPTS: int(failures)})
     steps = sum(t.num_steps for t in trials)
     return {"task": unit.task, "scene": unit.scene, "kept": len(trials), "failed": failures, "steps": steps,
             "seconds": time.time() - t0, "path": unit.path if trials else None}
@@ -243,8 +256,10 @@ def _run_unit_star(args):
     return run_unit(*args)
 
 
-def collect(cfg: CollectConfig, progress: bool = True) -> dict:
-    """Generate (or complete) the dataset; returns a summary (also written to ``collect_summary.json``)."""
+def collect(cfg: CollectConfig, progress: bool = True, timings: str | os.PathLike | None = None) -> dict:
+    """Generate (or complete) the dataset. Writes ``collect_summary.json`` (``dataset_summary``)
+    into ``cfg.out`` and, given ``timings``, this call's record (``call_record``) to that file;
+    returns both merged."""
     from tqdm import tqdm
 
     units = plan_units(cfg)
@@ -270,30 +285,62 @@ def collect(cfg: CollectConfig, progress: bool = True) -> dict:
                 bar.set_postfix(kept=sum(x["kept"] for x in results), failed=sum(x["failed"] for x in results))
     bar.close()
     wall = time.time() - t0
-    files = [Path(u.path) for u in units if Path(u.path).exists()]
-    size = sum(f.stat().st_size for f in files)
+    summary = dataset_summary(cfg, units, results)
+    write_json_atomic(Path(cfg.out) / SUMMARY_FILE, summary)
+    record = call_record(units, todo, results, wall, workers=1 if workers == 1 or len(todo) <= 1 else workers)
+    if timings is not None:
+        write_json_atomic(timings, record)
+    return {**summary, **record}
+
+
+def dataset_summary(cfg: CollectConfig, units: list[Unit], results: list[dict]) -> dict:
+    """The dataset's record, from its files (and this call's results for units that wrote none):
+    the same whether the folder was written in one call or resumed over several.
+
+    config: the settings that change the data. units: planned (task, scene) files; files / bytes:
+    those on disk. demos_kept / demos_failed / steps: over the whole dataset. per_task: task ->
+    {kept, failed}. A file written before failures were recorded counts 0 failed attempts.
+    """
+    ran = {(r["task"], r["scene"]): r for r in results}
+    per_task: dict = {}
+    files, size, steps = 0, 0, 0
+    for u in units:
+        path = Path(u.path)
+        r = ran.get((u.task, u.scene))
+        if path.is_file():
+            kept, failed, n = _file_counts(path)
+            files += 1
+            size += path.stat().st_size
+        elif r is not None:   # every attempt failed: no file (a later call tries the unit again)
+            kept, failed, n = 0, r["failed"], 0
+        else:
+            continue
+        d = per_task.setdefault(u.task, {"kept": 0, "failed": 0})
+        d["kept"] += kept
+        d["failed"] += failed
+        steps += n
+    config = {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(cfg).items()
+              if k not in _NEUTRAL_FIELDS}
+    return {"config": config, "units": len(units), "files": files, "bytes": size,
+            "demos_kept": sum(d["kept"] for d in per_task.values()),
+            "demos_failed": sum(d["failed"] for d in per_task.values()), "steps": steps,
+            "per_task": per_task}
+
+
+def call_record(units: list[Unit], todo: list[Unit], results: list[dict], wall: float, workers: int) -> dict:
+    """What one ``collect`` call did and took (the timing file; never inside the data)."""
     kept = sum(r["kept"] for r in results)
-    summary = {
-        "config": {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(cfg).items()},
-        "units": len(units), "units_written_now": sum(1 for r in results if r["path"]),
-        "units_skipped_existing": len(units) - len(todo),
-        "demos_kept_now": kept, "demos_failed_now": sum(r["failed"] for r in results),
-        "steps_now": sum(r["steps"] for r in results), "wall_s_now": wall,
-        "demos_per_minute_now": kept / wall * 60 if wall > 0 and kept else None,
-        "files": len(files), "bytes": size,
-        "per_task": _per_task(results),
-    }
-    Path(cfg.out).mkdir(parents=True, exist_ok=True)
-    tmp = Path(cfg.out) / ".collect_summary.json.tmp"
-    tmp.write_text(json.dumps(summary, indent=2))
-    os.replace(tmp, Path(cfg.out) / "collect_summary.json")
-    return summary
+    return {"units_written_now": sum(1 for r in results if r["path"]),
+            "units_skipped_existing": len(units) - len(todo),
+            "demos_kept_now": kept, "demos_failed_now": sum(r["failed"] for r in results),
+            "steps_now": sum(r["steps"] for r in results), "wall_s_now": round(wall, 3),
+            "demos_per_minute_now": round(kept / wall * 60, 3) if wall > 0 and kept else None,
+            "workers": workers}
 
 
-def _per_task(results: list[dict]) -> dict:
-    out: dict = {}
-    for r in results:
-        d = out.setdefault(r["task"], {"kept": 0, "failed": 0})
-        d["kept"] += r["kept"]
-        d["failed"] += r["failed"]
-    return out
+def _file_counts(path: Path) -> tuple[int, int, int]:
+    """(demonstrations, failed attempts, steps) of one collected file."""
+    with h5py.File(path, "r") as f:
+        trials = list_trials(f)
+        steps = sum(int(f[t][DATA_GROUP][CTRL_ARM].shape[0]) for t in trials)
+        return len(trials), int(f.attrs.get(ATTR_FAILED_ATTEMPTS, 0)), steps

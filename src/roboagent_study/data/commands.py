@@ -37,6 +37,9 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--scenes", nargs="*", type=int, default=None)
     p.add_argument("--workers", type=int, default=None, help="processes (0 = all cores)")
     p.add_argument("--no-depth", action="store_true", help="do not record depth images")
+    p.add_argument("--timings", default=None, metavar="JSON",
+                   help="write this call's wall time and counts here (kept out of the dataset folder, "
+                        "whose files depend on the settings alone)")
     p.set_defaults(handler=_collect)
 
 
@@ -69,7 +72,7 @@ def _collect(args: argparse.Namespace) -> int:
         section["demos_per_task"] = args.demos_per_task
     if args.no_depth:
         section["depth"] = False
-    summary = collect(CollectConfig(**section))
+    summary = collect(CollectConfig(**section), timings=args.timings)
     brief = {k: v for k, v in summary.items() if k not in ("config", "per_task")}
     print(json.dumps(brief, indent=2))
     failed = {t: d for t, d in summary["per_task"].items() if d["failed"]}
