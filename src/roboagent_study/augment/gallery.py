@@ -9,13 +9,14 @@ draws it; it is saved as ``.npz`` so the figure is redrawn without re-running th
 from __future__ import annotations
 
 import dataclasses
+import io
 import json
 import os
 from pathlib import Path
 
 import numpy as np
 
-from ..data.files import write_npz
+from ..data.files import write_bytes_atomic
 from .config import AugmentConfig
 from .pipeline import Backends, analyse_trial, augment_copy
 
@@ -53,8 +54,9 @@ def save_gallery(path: str | os.PathLike, gallery: dict) -> Path:
         for i, (prompt, ims) in enumerate(gallery[mode]):
             meta[mode].append(prompt)
             arrays.update({f"{mode}/{i}/{c}": im for c, im in ims.items()})
-    # a fixed zip date and key order: the same gallery gives the same bytes (np.savez stamps the time)
-    return write_npz(path, {"meta": np.array(json.dumps(meta, sort_keys=True)), **arrays})
+    buf = io.BytesIO()   # np.savez dates every entry 1980-01-01: the same gallery gives the same bytes
+    np.savez_compressed(buf, meta=np.array(json.dumps(meta, sort_keys=True)), **arrays)
+    return write_bytes_atomic(path, buf.getvalue())
 
 
 def load_gallery(path: str | os.PathLike) -> dict:
