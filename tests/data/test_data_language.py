@@ -47,9 +47,8 @@ def test_disk_cache_is_reused_without_the_model(tmp_path, monkeypatch):
 
     monkeypatch.setattr(language, "load_sentence_model", no_model)
     again = InstructionEncoder(cache).encode("Flap open oven door")
-    # the cache is read back through the unit-norm step: on some CPUs (AMX here) that moves an
-    # element by up to one float32 ulp, never more
-    np.testing.assert_allclose(again, first[1], rtol=0, atol=6e-8)
+    # read back exactly as embedded: the cache is not normalised a second time on reading
+    assert again.dtype == np.float32 and again.tobytes() == first[1].tobytes()
     with pytest.raises(AssertionError, match="model was loaded"):
         InstructionEncoder(cache).encode("A sentence never seen")
 
@@ -73,3 +72,20 @@ def test_memory_cache_embeds_each_sentence_once(monkeypatch):
     np.testing.assert_allclose(np.linalg.norm(out, axis=1), 1.0, rtol=1e-6)  # normalised
     with pytest.raises(ValueError, match="''"):
         enc.encode("")
+
+
+def test_the_disk_cache_is_read_back_as_written_not_normalised_again(tmp_path, monkeypatch):
+    """A stored vector comes back bit for bit (a second unit-norm step would move it); a damaged
+    entry (wrong length, not finite, far from unit norm) is dropped and recomputed."""
+    rng = np.random.default_rng(0)
+    v = rng.normal(size=384).astype(np.float32)
+    v = (v / np.linalg.norm(v) * np.float32(1 - 1e-5)).astype(np.float32)   # re-normalising changes it
+    assert not np.array_equal(language._unit(v), v)
+    cache = tmp_path / "instruction_embeddings.json"
+    cache.write_text(json.dumps({"model": language.MODEL_NAME, "dim": 384, "embeddings": {
+        "Open the drawer": [float(x) for x in v], "Short": [0.5, 0.5], "Huge": [float(x) for x in 3 * v]}}))
+    back = language._read_cache(cache)
+    assert set(back) == {"Open the drawer"} and back["Open the drawer"].tobytes() == v.tobytes()
+    monkeypatch.setattr(language, "_MEMORY", {})
+    monkeypatch.setattr(language, "load_sentence_model", lambda *_a, **_k: pytest.fail("the model was loaded"))
+    assert InstructionEncoder(cache).encode("Open the drawer").tobytes() == v.tobytes()

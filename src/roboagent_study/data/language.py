@@ -15,7 +15,6 @@ from __future__ import annotations
 import functools
 import json
 import os
-import tempfile
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
@@ -23,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from roboagent_study.constants import LANG_DIM
+from roboagent_study.data.files import write_text_atomic
 
 MODEL_NAME = "sentence-transformers/all-MiniLM-L6-v2"
 #: Default cache file name, placed in the data folder.
@@ -114,7 +114,14 @@ def _read_cache(path: Path) -> dict[str, np.ndarray]:
         return {}  # a damaged cache is only lost time: recompute
     if payload.get("model") != MODEL_NAME or payload.get("dim") != LANG_DIM:
         return {}
-    return {s: _unit(np.asarray(v, dtype=np.float32)) for s, v in payload.get("embeddings", {}).items()}
+    # read back as written: the vectors were unit-normed once, when embedded, and a float32 goes
+    # through JSON exactly (normalising again would move an element by an ulp on some CPUs)
+    out = {}
+    for s, v in payload.get("embeddings", {}).items():
+        vec = np.asarray(v, dtype=np.float32)
+        if vec.shape == (LANG_DIM,) and np.isfinite(vec).all() and abs(float(np.linalg.norm(vec)) - 1.0) < 1e-3:
+            out[s] = vec   # anything else is a damaged entry: recomputed
+    return out
 
 
 def _write_cache(path: Path, new: dict[str, np.ndarray]) -> None:
@@ -124,15 +131,8 @@ def _write_cache(path: Path, new: dict[str, np.ndarray]) -> None:
         "dim": LANG_DIM,
         "embeddings": {s: [float(x) for x in v] for s, v in sorted(merged.items())},
     }
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(payload, fh)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    # one line (384 numbers a sentence), keys sorted: the same embeddings give the same bytes
+    write_text_atomic(path, json.dumps(payload, sort_keys=True) + "\n")
 
 
 def embed_instructions(
