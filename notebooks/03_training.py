@@ -11,7 +11,7 @@ params_file = "params.yaml"
 # %%
 from pathlib import Path
 
-from roboagent_study.analysis import captions, outputs, study, study_figs
+from roboagent_study.analysis import captions, generations, outputs, study, study_figs
 from roboagent_study.analysis.figures import save_and_show, save_table, show_markdown
 from roboagent_study.analysis.report import ReportConfig
 from roboagent_study.analysis.training_figs import fig_training_curves
@@ -20,6 +20,8 @@ from roboagent_study.reference import paper_numbers
 
 params = load_params(params_file, scale)
 config = ReportConfig.from_dict(params["report"])
+# a stale evaluation's rows (data, code or params changed upstream) are marked, as the report marks them
+config, gens = generations.mark(config, "training_report")
 out = Path(config.out)
 figures, tables = out / "figures", out / "tables"
 paper = paper_numbers()
@@ -29,7 +31,8 @@ paper = paper_numbers()
 
 # %%
 training = study.training_times(out / "training")
-save_and_show(fig_training_curves(study.training_curves(out / "training")), figures / "training_curves",
+save_and_show(fig_training_curves(study.training_curves(out / "training"), gens.stale_runs()),
+              figures / "training_curves",
               captions.caption_training_curves(training, paper))
 save_table(training, tables / "training_times")
 training
@@ -60,7 +63,7 @@ search
 rows = study.load_rows(out / "evaluation", evals=config.training_time.values())
 sweep = study.sweep_table(rows, config, "training_time", training=training)
 save_table(sweep, tables / "training_time")
-save_and_show(study_figs.draw("training_time", {"training_time": sweep}), figures / "training_time",
+save_and_show(study_figs.draw("training_time", {"training_time": sweep}, config.stale), figures / "training_time",
               captions.caption_training_time(sweep, paper))
 sweep
 

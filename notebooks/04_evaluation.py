@@ -15,7 +15,7 @@ from pathlib import Path
 import pandas as pd
 from IPython.display import Image, display
 
-from roboagent_study.analysis import captions, outputs, protocol, study, study_figs, videos
+from roboagent_study.analysis import captions, generations, outputs, protocol, study, study_figs, videos
 from roboagent_study.analysis.figures import save_and_show, save_table, show_markdown
 from roboagent_study.analysis.report import ReportConfig
 from roboagent_study.params import load_params
@@ -23,6 +23,8 @@ from roboagent_study.reference import paper_numbers
 
 params = load_params(params_file, scale)
 config = ReportConfig.from_dict(params["report"])
+# a stale evaluation's rows (data, code or params changed upstream) are marked, as the report marks them
+config, gens = generations.mark(config, "evaluation_report")
 out = Path(config.out)
 figures = out / "figures"
 paper = paper_numbers()
@@ -42,33 +44,36 @@ tables["evaluations"]
 
 # %%
 main = tables["main_by_level"]
-save_and_show(study_figs.draw("l1_comparison", tables), figures / "l1_comparison", captions.caption_l1(main, paper))
+save_and_show(study_figs.draw("l1_comparison", tables, config.stale), figures / "l1_comparison",
+              captions.caption_l1(main, paper))
 
 # %% [markdown]
 # ## L1-L3, and the new kitchen (L4)
 
 # %%
-save_and_show(study_figs.draw("levels_l1_l3", tables), figures / "levels_l1_l3", captions.caption_levels(main, paper))
-save_and_show(study_figs.draw("l4", tables), figures / "l4", captions.caption_l4(main, paper))
+save_and_show(study_figs.draw("levels_l1_l3", tables, config.stale), figures / "levels_l1_l3",
+              captions.caption_levels(main, paper))
+save_and_show(study_figs.draw("l4", tables, config.stale), figures / "l4", captions.caption_l4(main, paper))
 
 # %% [markdown]
 # ## Per activity, per skill, and the universal policy per task
 
 # %%
-save_and_show(study_figs.draw("activities_by_level", tables), figures / "activities_by_level",
+save_and_show(study_figs.draw("activities_by_level", tables, config.stale), figures / "activities_by_level",
               captions.caption_activities(tables["activity_by_level"], paper, config.roles["mt_act"],
                                           config.roles["mt_act_noaug"]))
-save_and_show(study_figs.draw("skills", tables), figures / "skills", captions.caption_skills(tables["skill_by_level"]))
-save_and_show(study_figs.draw("universal_per_task", tables), figures / "universal_per_task",
+save_and_show(study_figs.draw("skills", tables, config.stale), figures / "skills",
+              captions.caption_skills(tables["skill_by_level"]))
+save_and_show(study_figs.draw("universal_per_task", tables, config.stale), figures / "universal_per_task",
               captions.caption_universal(tables["universal_per_task"], paper))
 
 # %% [markdown]
 # ## Robustness, and whole activities in one episode
 
 # %%
-save_and_show(study_figs.draw("robustness", tables), figures / "robustness",
+save_and_show(study_figs.draw("robustness", tables, config.stale), figures / "robustness",
               captions.caption_robustness(tables["robustness"], paper))
-save_and_show(study_figs.draw("whole_activities", tables), figures / "whole_activities",
+save_and_show(study_figs.draw("whole_activities", tables, config.stale), figures / "whole_activities",
               captions.caption_whole_activities(tables["whole_activities"]))
 
 # %% [markdown]

@@ -10,7 +10,7 @@ params_file = "params.yaml"
 # %%
 from pathlib import Path
 
-from roboagent_study.analysis import captions, outputs, study, study_figs
+from roboagent_study.analysis import captions, generations, outputs, study, study_figs
 from roboagent_study.analysis.figures import save_and_show, save_table
 from roboagent_study.analysis.report import ReportConfig
 from roboagent_study.params import load_params
@@ -18,6 +18,8 @@ from roboagent_study.reference import paper_numbers
 
 params = load_params(params_file, scale)
 config = ReportConfig.from_dict(params["report"])
+# a stale evaluation's rows (data, code or params changed upstream) are marked, as the report marks them
+config, gens = generations.mark(config, "ablations_report")
 out = Path(config.out)
 paper = paper_numbers()
 evals = [*(ev for variants in config.ablations.values() for ev in variants.values()), *config.data_size.values()]
@@ -29,7 +31,7 @@ rows = study.load_rows(out / "evaluation", evals=evals)
 # %%
 ablations = study.ablation_table(rows, config)
 save_table(ablations, out / "tables" / "ablations")
-save_and_show(study_figs.draw("ablations", {"ablations": ablations}), out / "figures" / "ablations",
+save_and_show(study_figs.draw("ablations", {"ablations": ablations}, config.stale), out / "figures" / "ablations",
               captions.caption_ablations(ablations, paper))
 ablations
 
@@ -39,7 +41,7 @@ ablations
 # %%
 data_size = study.sweep_table(rows, config, "data_size")
 save_table(data_size, out / "tables" / "data_size")
-save_and_show(study_figs.draw("data_size", {"data_size": data_size}), out / "figures" / "data_size",
+save_and_show(study_figs.draw("data_size", {"data_size": data_size}, config.stale), out / "figures" / "data_size",
               captions.caption_data_size(data_size))
 
 # %%

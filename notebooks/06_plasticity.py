@@ -11,7 +11,7 @@ params_file = "params.yaml"
 # %%
 from pathlib import Path
 
-from roboagent_study.analysis import captions, outputs, study, study_figs
+from roboagent_study.analysis import captions, generations, outputs, study, study_figs
 from roboagent_study.analysis.figures import save_and_show, save_table
 from roboagent_study.analysis.report import ReportConfig
 from roboagent_study.params import load_params
@@ -19,6 +19,8 @@ from roboagent_study.reference import paper_numbers
 
 params = load_params(params_file, scale)
 config = ReportConfig.from_dict(params["report"])
+# a stale evaluation's rows (data, code or params changed upstream) are marked, as the report marks them
+config, gens = generations.mark(config, "plasticity_report")
 out = Path(config.out)
 figures = out / "figures"
 paper = paper_numbers()
@@ -34,7 +36,7 @@ for name, table in tables.items():
 # ## The new task at L1-L3
 
 # %%
-save_and_show(study_figs.draw("plasticity_new_task", tables), figures / "plasticity_new_task",
+save_and_show(study_figs.draw("plasticity_new_task", tables, config.stale), figures / "plasticity_new_task",
               captions.caption_plasticity_new_task(tables["plasticity_new_task"], paper))
 tables["plasticity_new_task"]
 
@@ -42,16 +44,16 @@ tables["plasticity_new_task"]
 # ## The original tasks, and the activities, before and after fine-tuning
 
 # %%
-save_and_show(study_figs.draw("plasticity_original", tables), figures / "plasticity_original",
+save_and_show(study_figs.draw("plasticity_original", tables, config.stale), figures / "plasticity_original",
               captions.caption_plasticity_original(tables["plasticity_original"]))
-save_and_show(study_figs.draw("plasticity_activities", tables), figures / "plasticity_activities",
+save_and_show(study_figs.draw("plasticity_activities", tables, config.stale), figures / "plasticity_activities",
               captions.caption_plasticity_activities(tables["plasticity_activities"]))
 
 # %% [markdown]
 # ## Heat Soup: single-task against multi-task
 
 # %%
-save_and_show(study_figs.draw("heat_soup_single_vs_multi", tables), figures / "heat_soup_single_vs_multi",
+save_and_show(study_figs.draw("heat_soup_single_vs_multi", tables, config.stale), figures / "heat_soup_single_vs_multi",
               captions.caption_heat_soup(tables["heat_soup"], paper))
 tables["heat_soup"]
 

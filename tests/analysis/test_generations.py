@@ -101,6 +101,8 @@ def test_an_evaluation_of_an_earlier_run_is_stale_through_the_lock_chain(project
     assert any("is not train@a's current output" in why for why in gens.stale["eval@a"])
     # b's rows rest on train@b, which recorded the old data: stale too, through its upstream stage
     assert gens.stale_evals() == {"a": ["eval@a"], "b": ["train@b"]}
+    # the runs: a was re-trained on the new data, b still rests on the old (the training figures dash it)
+    assert gens.stale_runs() == {"b": ["train@b"]} and set(gens.run_upstream) == {"a", "b"}
     marked = generations.enforce(gens, "mark")
     assert set(marked) == {"a", "b"}
     banner = gens.markdown()

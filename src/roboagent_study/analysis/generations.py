@@ -12,6 +12,10 @@ code and params the repository holds now. Two checks, neither needs DVC's cache:
   entry records for it (an evaluation of an earlier run, a run on earlier data).
 
 An evaluation folder that no stage of ``dvc.yaml`` writes is an orphan: rows of an eval since removed.
+
+The report (notebook 07) refuses or marks a mixed set (``report.generations``); the notebooks 03-06
+always mark: their tables label a stale eval's rows "(stale)" (``ReportConfig.stale``) and their
+figures hatch its bars (``study_figs``) and dash a stale run's training curves (``stale_runs``).
 """
 
 from __future__ import annotations
@@ -27,6 +31,8 @@ import yaml
 
 #: What ``report.generations`` may be: refuse a mixed report, or mark every stale row in it.
 MODES = ("refuse", "mark")
+#: The stages that train a run (``<stage>@<run>``).
+TRAIN_STAGES = ("train", "train_plasticity", "finetune")
 
 
 @dataclass(frozen=True)
@@ -36,6 +42,7 @@ class Generations:
     stale: dict[str, list[str]] = field(default_factory=dict)
     orphans: list[str] = field(default_factory=list)
     upstream: dict[str, set[str]] = field(default_factory=dict)   # eval key -> stages it rests on
+    run_upstream: dict[str, set[str]] = field(default_factory=dict)   # run -> its train stage and those it rests on
     checked: bool = True          # False: no DVC project here (a notebook run outside the pipeline)
     n_upstream: int = 0           # stages checked
 
@@ -56,6 +63,11 @@ class Generations:
         out = {key: stages for key, stages in out.items() if stages}
         out.update({key: ["no stage of dvc.yaml writes it"] for key in self.orphans})
         return dict(sorted(out.items()))
+
+    def stale_runs(self) -> dict[str, list[str]]:
+        """run -> the stale stages its training rests on (its train stage included)."""
+        out = {run: sorted(s for s in ups if s in self.stale) for run, ups in self.run_upstream.items()}
+        return dict(sorted((run, stages) for run, stages in out.items() if stages))
 
     def markdown(self) -> str:
         """The banner REPORT.md opens with when the results are mixed ('' when they are not)."""
@@ -128,6 +140,8 @@ def check(root: str | os.PathLike = ".", stage: str = "report",
                 status.update(st.status())
         evals = {name.split("@", 1)[1]: {s.addressing for s in nx.descendants(graph, st)}
                  for name, st in stages.items() if name.startswith("eval@")}
+        runs = {name.split("@", 1)[1]: {name, *(s.addressing for s in nx.descendants(graph, st))}
+                for name, st in stages.items() if name.split("@", 1)[0] in TRAIN_STAGES and "@" in name}
     stale = {name: why for name, entries in status.items() if (why := _reasons(entries))}
     lock_file = root / "dvc.lock"
     lock = yaml.safe_load(lock_file.read_text()) if lock_file.is_file() else {}
@@ -138,7 +152,19 @@ def check(root: str | os.PathLike = ".", stage: str = "report",
     orphans = [key for key in folders if key not in evals]
     return Generations(stale=dict(sorted(stale.items())), orphans=orphans,
                        upstream={key: ups for key, ups in evals.items() if key in folders},
+                       run_upstream={run: ups for run, ups in runs.items()   # the runs the stage reads
+                                     if any(f"{t}@{run}" in upstream for t in TRAIN_STAGES)},
                        n_upstream=len(upstream))
+
+
+def mark(config, stage: str, root: str | os.PathLike = ".") -> tuple[Any, Generations]:
+    """For the notebooks 03-06: ``config`` (a ``ReportConfig``) with the stale evals of everything
+    upstream of ``stage`` set (whatever ``report.generations`` says: refusing is the report's
+    call, these notebooks always mark), and the check itself (its banner, its ``stale_runs``)."""
+    import dataclasses
+
+    gens = check(root, stage=stage, evaluation_dir=Path(config.out) / "evaluation")
+    return dataclasses.replace(config, stale=tuple(gens.stale_evals())), gens
 
 
 def enforce(generations: Generations, mode: str) -> dict[str, list[str]]:

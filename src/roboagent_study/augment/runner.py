@@ -239,7 +239,7 @@ def augment_dataset(in_root: str | os.PathLike, out_root: str | os.PathLike, cfg
         summary.seconds = time.perf_counter() - start
         return summary
     _write_settings(out_root, cfg)
-    if cfg.overwrite and log is not None:  # every output is painted anew: the earlier runs' log no longer describes them
+    if cfg.overwrite and log is not None:  # all painted anew: the earlier runs' log no longer describes them
         log.unlink(missing_ok=True)
     workers = min(cfg.num_workers, len(jobs))
     bar = tqdm(total=len(jobs), desc="augment", unit="file", disable=not progress)
