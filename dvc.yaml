@@ -364,6 +364,7 @@ stages:
       - src/roboagent_study/analysis/__init__.py
       - src/roboagent_study/analysis/captions.py
       - src/roboagent_study/analysis/claims.py
+      - src/roboagent_study/analysis/config.py
       - src/roboagent_study/analysis/figures.py
       - src/roboagent_study/analysis/outputs.py
       - src/roboagent_study/analysis/generations.py
@@ -414,6 +415,7 @@ stages:
       - src/roboagent_study/analysis/__init__.py
       - src/roboagent_study/analysis/captions.py
       - src/roboagent_study/analysis/claims.py
+      - src/roboagent_study/analysis/config.py
       - src/roboagent_study/analysis/figures.py
       - src/roboagent_study/analysis/outputs.py
       - src/roboagent_study/analysis/protocol.py
@@ -488,6 +490,7 @@ stages:
       - src/roboagent_study/analysis/__init__.py
       - src/roboagent_study/analysis/captions.py
       - src/roboagent_study/analysis/claims.py
+      - src/roboagent_study/analysis/config.py
       - src/roboagent_study/analysis/figures.py
       - src/roboagent_study/analysis/outputs.py
       - src/roboagent_study/analysis/generations.py
@@ -526,6 +529,7 @@ stages:
       - src/roboagent_study/analysis/__init__.py
       - src/roboagent_study/analysis/captions.py
       - src/roboagent_study/analysis/claims.py
+      - src/roboagent_study/analysis/config.py
       - src/roboagent_study/analysis/figures.py
       - src/roboagent_study/analysis/outputs.py
       - src/roboagent_study/analysis/generations.py
@@ -602,6 +606,7 @@ stages:
       - src/roboagent_study/analysis/__init__.py
       - src/roboagent_study/analysis/captions.py
       - src/roboagent_study/analysis/claims.py
+      - src/roboagent_study/analysis/config.py
       - src/roboagent_study/analysis/figures.py
       - src/roboagent_study/analysis/outputs.py
       - src/roboagent_study/analysis/protocol.py

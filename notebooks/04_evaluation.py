@@ -17,7 +17,7 @@ from IPython.display import Image, display
 
 from roboagent_study.analysis import captions, outputs, protocol, study, study_figs, videos
 from roboagent_study.analysis.figures import save_and_show, save_table, show_markdown
-from roboagent_study.analysis.report import ReportConfig
+from roboagent_study.analysis.config import ReportConfig
 from roboagent_study.params import load_params
 from roboagent_study.reference import paper_numbers
 

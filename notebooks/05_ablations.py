@@ -12,7 +12,7 @@ from pathlib import Path
 
 from roboagent_study.analysis import captions, outputs, study, study_figs
 from roboagent_study.analysis.figures import save_and_show, save_table
-from roboagent_study.analysis.report import ReportConfig
+from roboagent_study.analysis.config import ReportConfig
 from roboagent_study.params import load_params
 from roboagent_study.reference import paper_numbers
 

@@ -17,6 +17,7 @@ import pandas as pd
 import dataclasses
 
 from roboagent_study.analysis import captions, claims, generations, outputs, protocol, report, study, study_figs, summary
+from roboagent_study.analysis.config import ReportConfig
 from roboagent_study.analysis.figures import save_and_show, save_table, show_markdown
 from roboagent_study.augment.commands import PIPELINE_KEYS
 from roboagent_study.augment.config import AugmentConfig
@@ -24,7 +25,7 @@ from roboagent_study.params import load_params
 from roboagent_study.reference import paper_numbers
 
 params = load_params(params_file, scale)
-config = report.ReportConfig.from_dict(params["report"])
+config = ReportConfig.from_dict(params["report"])
 out = Path(config.out)
 paper = paper_numbers()
 

@@ -203,7 +203,7 @@ def test_executed_notebooks_show_their_figures_and_filled_in_paragraphs(smoke_ru
 
 
 def test_the_kept_rollout_gifs_fit_the_cap_and_the_report_shows_them(smoke_run):
-    from roboagent_study.analysis.report import ReportConfig
+    from roboagent_study.analysis.config import ReportConfig
 
     config = ReportConfig.from_dict(_smoke_params(smoke_run)["report"])
     gifs = sorted((smoke_run / "results" / "videos").glob("*.gif"))

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from roboagent_study.analysis import generations
-from roboagent_study.analysis.report import ReportConfig
+from roboagent_study.analysis.config import ReportConfig
 
 DVC = shutil.which("dvc") or str(Path(sys.executable).with_name("dvc"))
 

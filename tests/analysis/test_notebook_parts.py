@@ -9,6 +9,7 @@ import pytest
 from test_study import REPORT, episodes, frame
 
 from roboagent_study.analysis import captions, report, study, study_figs, videos
+from roboagent_study.analysis.config import ReportConfig
 from roboagent_study.analysis.training_figs import fig_training_curves
 from roboagent_study.evaluation.video import write_gif
 from roboagent_study.reference import paper_numbers
@@ -19,7 +20,7 @@ PLACEHOLDER = re.compile(r"\{[^}]*\}|\bnan\b|None")
 
 @pytest.fixture(scope="module")
 def config():
-    return report.ReportConfig.from_dict({**REPORT, "plasticity": {**REPORT["plasticity"], "original_before": "mt_act",
+    return ReportConfig.from_dict({**REPORT, "plasticity": {**REPORT["plasticity"], "original_before": "mt_act",
                                                                     "original_after": "plastic_original"}})
 
 
@@ -142,7 +143,7 @@ def test_choose_videos_takes_a_few_per_level(tmp_path):
 def test_report_config_checks_the_video_settings():
     for bad in ({"videos_per_level": -1}, {"videos_per_level": 1.5}, {"videos_max_mb": 0}, {"videos_max_mb": True}):
         with pytest.raises(ValueError, match=next(iter(bad))):
-            report.ReportConfig.from_dict(bad)
+            ReportConfig.from_dict(bad)
 
 
 def test_report_shows_the_kept_gifs(config):

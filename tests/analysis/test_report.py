@@ -8,6 +8,7 @@ import pandas as pd
 import pytest
 
 from roboagent_study.analysis import claims, report, stats, study
+from roboagent_study.analysis.config import ReportConfig
 from roboagent_study.analysis.claims import FAILS, HOLDS, INCONCLUSIVE, NOT_EVALUABLE, NOT_EVALUATED, PARTLY
 from roboagent_study.analysis.stats import Rate
 from roboagent_study.evaluation.metrics import wilson_interval
@@ -20,7 +21,7 @@ PAPER = paper_numbers()
 PAPER["claims"] = [{**c, "values": {"margin": 0.40}} if c["id"] == "outperform_unseen" and not c.get("values") else c
                    for c in PAPER["claims"]]
 CLAIM_IDS = [c["id"] for c in PAPER["claims"]]
-CONFIG = report.ReportConfig.from_dict({
+CONFIG = ReportConfig.from_dict({
     "out": "results",
     "main": {"mt_act": "MT-ACT", "mt_act_noaug": "MT-ACT (no aug)", "vil": "VIL", "cacti": "CACTI-like",
              "rt1": "RT-1-like", "bet": "BeT-like"},
@@ -358,7 +359,7 @@ def test_report_holds_the_stage_times_against_the_budget(paper_like):
     assert "**over, by 20 min**" in over
     assert "budget of" not in report.render_report(tables, list(verdicts.values()), CONFIG, "default")
     with pytest.raises(ValueError, match="time_budget_min must be a positive number of minutes or null, got -1"):
-        report.ReportConfig(time_budget_min=-1)
+        ReportConfig(time_budget_min=-1)
 
 
 def test_report_tables_the_budgets_and_flags_an_unequal_one(paper_like):

@@ -7,6 +7,7 @@ import pytest
 from PIL import Image
 
 from roboagent_study.analysis import report, study, study_figs
+from roboagent_study.analysis.config import ReportConfig
 from roboagent_study.analysis.figures import save_figure
 from roboagent_study.evaluation.metrics import wilson_interval
 from roboagent_study.evaluation.results import write_rows_atomic
@@ -58,7 +59,7 @@ def frame(*parts):
 
 @pytest.fixture(scope="module")
 def config():
-    return report.ReportConfig.from_dict(REPORT)
+    return ReportConfig.from_dict(REPORT)
 
 
 @pytest.fixture(scope="module")
@@ -255,16 +256,16 @@ def test_hyperparameter_table_puts_the_paper_beside_ours():
 
 def test_config_rejects_what_it_does_not_know():
     with pytest.raises(ValueError, match="unknown key"):
-        report.ReportConfig.from_dict({**REPORT, "mian": {}})
+        ReportConfig.from_dict({**REPORT, "mian": {}})
     with pytest.raises(ValueError, match="plasticity"):
-        report.ReportConfig.from_dict({**REPORT, "plasticity": {"fine_tuned": "x"}})
+        ReportConfig.from_dict({**REPORT, "plasticity": {"fine_tuned": "x"}})
     with pytest.raises(ValueError, match="new_task"):
-        report.ReportConfig.from_dict({**REPORT, "plasticity": {"new_task": "toast_the_bread"}})
+        ReportConfig.from_dict({**REPORT, "plasticity": {"new_task": "toast_the_bread"}})
     with pytest.raises(ValueError, match="not numbers"):
-        report.ReportConfig.from_dict({**REPORT, "data_size": {"a quarter": "abl_frac25"}})
+        ReportConfig.from_dict({**REPORT, "data_size": {"a quarter": "abl_frac25"}})
     with pytest.raises(ValueError, match="ablations"):
-        report.ReportConfig.from_dict({**REPORT, "ablations": {"film": "abl_base"}})
-    cfg = report.ReportConfig.from_dict(REPORT)
+        ReportConfig.from_dict({**REPORT, "ablations": {"film": "abl_base"}})
+    cfg = ReportConfig.from_dict(REPORT)
     assert cfg.baselines() == ["vil", "bet"] and cfg.ablations["chunk_size"] == {"10": "abl_chunk10", "20": "abl_base",
                                                                                  "40": "abl_chunk40"}
 
@@ -348,7 +349,7 @@ def test_stage_times_count_the_plasticity_data_and_extra_stages():
 
 
 def test_the_spread_over_training_seeds_stands_beside_the_intervals():
-    cfg = report.ReportConfig.from_dict({**REPORT, "seeds": {"mt_act": ["mt_act_seed1", "mt_act_seed2"]}})
+    cfg = ReportConfig.from_dict({**REPORT, "seeds": {"mt_act": ["mt_act_seed1", "mt_act_seed2"]}})
     rows = frame(episodes("mt_act", "L1", "flap_open_oven", 8), episodes("mt_act_seed1", "L1", "flap_open_oven", 6),
                  episodes("mt_act_seed2", "L1", "flap_open_oven", 4), episodes("mt_act", "L2", "flap_open_oven", 5))
     t = study.seed_table(rows, cfg)
@@ -358,11 +359,11 @@ def test_the_spread_over_training_seeds_stands_beside_the_intervals():
     assert grid.loc["mt_act", "L1"].endswith("; seeds 40-80% over 3 seeds (sd 20.0 points)")
     assert "seeds" not in grid.loc["mt_act", "L2"]
     with pytest.raises(ValueError, match="report.seeds.mt_act must list the evals of the other seeds"):
-        report.ReportConfig.from_dict({**REPORT, "seeds": {"mt_act": "mt_act_seed1"}})
+        ReportConfig.from_dict({**REPORT, "seeds": {"mt_act": "mt_act_seed1"}})
 
 
 def test_the_final_weights_of_the_training_time_sweep_take_the_measured_minutes():
-    cfg = report.ReportConfig.from_dict({**REPORT, "training_time": {4: "mt_act_4min", "final": "mt_act"}})
+    cfg = ReportConfig.from_dict({**REPORT, "training_time": {4: "mt_act_4min", "final": "mt_act"}})
     rows = frame(episodes("mt_act_4min", "L1", "flap_open_oven", 2),
                  [dict(r, run="mt_act") for r in episodes("mt_act", "L1", "flap_open_oven", 8)])
     training = pd.DataFrame([{"run": "mt_act", "steps": 5000, "epochs": 2, "samples": 40000, "epochs_seen": 1.4,
@@ -370,7 +371,7 @@ def test_the_final_weights_of_the_training_time_sweep_take_the_measured_minutes(
     t = study.sweep_table(rows, cfg, "training_time", training=training)
     assert list(zip(t["value"], t["eval"])) == [(4.0, "mt_act_4min"), (14.5, "mt_act")]
     with pytest.raises(ValueError, match=r"report.data_size maps numbers to evals; \['final'\] are not numbers"):
-        report.ReportConfig.from_dict({**REPORT, "data_size": {"final": "abl_aug0"}})
+        ReportConfig.from_dict({**REPORT, "data_size": {"final": "abl_aug0"}})
 
 
 def test_a_comparison_of_runs_with_different_budgets_is_flagged():
@@ -391,7 +392,7 @@ def test_budget_samples_of_old_metrics_come_from_the_steps():
 
 
 def test_what_each_doubling_of_training_bought_is_paired_on_common_episodes():
-    cfg = report.ReportConfig.from_dict({**REPORT, "training_time": {2: "mt_act_2min", 4: "mt_act_4min",
+    cfg = ReportConfig.from_dict({**REPORT, "training_time": {2: "mt_act_2min", 4: "mt_act_4min",
                                                                      "final": "mt_act"}, "target_success": 0.6})
     rows = frame(episodes("mt_act_2min", "L1", "flap_open_oven", 1, n=5),
                  episodes("mt_act_4min", "L1", "flap_open_oven", 2, n=5),
@@ -409,8 +410,8 @@ def test_what_each_doubling_of_training_bought_is_paired_on_common_episodes():
     # 8/10 at L1: the Wilson interval [49.0, 94.3] contains 60%
     assert "against the target of 60%" in text and "**inconclusive**" in text
     assert "4.0 -> 8.0 minutes (x2.0 the compute), changed L1 success by +60.0 points" in text
-    met = report.ReportConfig.from_dict({**REPORT, "target_success": 0.4})
+    met = ReportConfig.from_dict({**REPORT, "target_success": 0.4})
     assert "**met**" in "\n".join(report.target_lines(main, t, met))
-    assert report.target_lines(main, t, report.ReportConfig.from_dict(REPORT)) == []
+    assert report.target_lines(main, t, ReportConfig.from_dict(REPORT)) == []
     with pytest.raises(ValueError, match=r"report.target_success must be a success rate in \(0, 1\]"):
-        report.ReportConfig.from_dict({**REPORT, "target_success": 60})
+        ReportConfig.from_dict({**REPORT, "target_success": 60})

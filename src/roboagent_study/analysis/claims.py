@@ -16,17 +16,15 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from ..sim.tasks import ACTIVITIES, ACTIVITY_TITLES, TASKS
+from .config import ReportConfig
 from .stats import Difference, Rate, detectable_difference, difference, unpaired_interval
 from .study import ANY_DISTURBANCE, CONDITIONS, GEN_LEVELS, select_rows
-
-if TYPE_CHECKING:
-    from .report import ReportConfig
 
 HOLDS, PARTLY, FAILS = "holds", "partly", "does not hold"
 INCONCLUSIVE, NOT_EVALUABLE, NOT_EVALUATED = "inconclusive", "not evaluable", "not evaluated"

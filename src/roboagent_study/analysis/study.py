@@ -25,16 +25,14 @@ import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, is_dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import pandas as pd
 
 from ..evaluation import metrics
 from ..evaluation.results import EPISODE_COLUMNS, EPISODES_CSV, read_rows
 from ..sim.tasks import ACTIVITIES, ACTIVITY_TITLES, TASKS
-
-if TYPE_CHECKING:
-    from .report import ReportConfig
+from .config import FINAL, SWEEPS, ReportConfig
 
 LEVELS = ("L1", "L2", "L3", "L4")
 #: The levels of the paper's generalization figures (L4 has its own figure).
@@ -43,19 +41,11 @@ CONDITIONS = ("none", "blocked_1", "blocked_2", "blocked_3", "perturbed")
 #: The pooled row of the robustness table: every condition but ``none``.
 ANY_DISTURBANCE = "blocked_or_perturbed"
 RATE_COLUMNS = ("n", "successes", "success_rate", "ci_low", "ci_high")
-#: Which main evaluation plays which method in the claims (``report.ReportConfig.roles``).
-DEFAULT_ROLES = {"mt_act": "mt_act", "mt_act_noaug": "mt_act_noaug", "vil": "vil", "cacti": "cacti",
-                 "rt1": "rt1", "bet": "bet"}
-PLASTICITY_KEYS = ("finetuned", "single_task", "activities_before", "activities_after", "original_before",
-                   "original_after", "new_task")
-HEAT_SOUP_KEYS = ("single_task", "single_activity", "universal")
 HEAT_SOUP_POLICIES = {"single_task": "Single-task ACT", "single_activity": "MT single-activity",
                       "universal": "MT universal"}
 PLASTICITY_POLICIES = {"finetuned": "MT-ACT fine-tuned", "single_task": "Single-task (new task only)"}
 
 
-#: Sweeps beyond the paper (``ReportConfig`` field -> what the swept value is).
-SWEEPS = {"training_time": "training time (minutes)", "data_size": "fraction of the training trajectories"}
 
 
 # --------------------------------------------------------------------------------------
@@ -530,8 +520,6 @@ def universal_per_task(rows: pd.DataFrame, cfg: ReportConfig, paper_table: Mappi
     return pd.DataFrame(recs)
 
 
-#: The training-time sweep's key for a run's final weights: their minutes are the run's measured wall time.
-FINAL = "final"
 
 
 def _sweep_value(rows: pd.DataFrame, ev: str, key: str, training: pd.DataFrame | None) -> float:
