@@ -298,10 +298,10 @@ stages:
             cache: false
         - results/evaluation/${key}/eval_config.json:
             cache: false
-        - results/evaluation/${key}/tables.json:   # per level, condition, task, activity
+        - results/evaluation/${key}/tables.json:   # intervals, episodes; per level, condition, task, activity
             cache: false
         - results/evaluation/${key}/videos
-      metrics:                  # success, 95% interval, episodes per level (and condition)
+      metrics:                  # the success rate per level (and condition): one column each in dvc exp show
         - results/evaluation/${key}/summary.json:
             cache: false
 

@@ -1,4 +1,5 @@
-"""What DVC shows of the committed study: scalar metrics, plots that render, no stray files."""
+"""What DVC shows of the committed study: a readable number of scalar metrics (every evaluation's success
+rates; intervals and episode counts in tables.json), plots that render, no stray files."""
 
 import json
 import os
@@ -11,12 +12,16 @@ import yaml
 
 from roboagent_study.evaluation.metrics import FLAT_FIELDS, flat_summary
 from roboagent_study.evaluation.results import read_rows
+from roboagent_study.evaluation.summary import metric_summary, tables
 from roboagent_study.training.summary import RUN_METRICS
 
 REPO = Path(__file__).resolve().parents[1]
 RESULTS = REPO / "results"
 #: The plots of dvc.yaml that draw one line per training run.
 RUN_PLOTS = ("val_loss_by_step", "val_loss_by_samples", "train_loss_by_step")
+#: The most metric columns `dvc exp show` may have for the committed study (one screen's worth of
+#: success rates, the runs' final numbers and the augmentation's headline numbers).
+MAX_METRIC_COLUMNS = 150
 
 
 def _params():
@@ -60,19 +65,72 @@ def _committed_evals() -> list[str]:
     return names
 
 
-def test_committed_evaluation_metrics_are_flat_and_recomputed_from_the_rows():
+def test_committed_evaluation_metrics_are_the_success_rates_recomputed_from_the_rows():
     for name in _committed_evals():
         folder = RESULTS / "evaluation" / name
+        rows = read_rows(folder / "episodes.csv")
         summary = json.loads((folder / "summary.json").read_text())
-        assert summary == json.loads(json.dumps(flat_summary(read_rows(folder / "episodes.csv")))), name
-        entries = [summary.get("activities", {})] if "activities" in summary else []
-        entries += [v for k, v in summary.items() if k != "activities"]
-        while entries:  # level -> fields, or level -> condition -> fields
+        assert summary == json.loads(json.dumps(metric_summary(flat_summary(rows)))), \
+            f"{name}: summary.json is not what the eval stage writes from its rows (re-run the stage)"
+        levels = json.loads((folder / "tables.json").read_text()).get("levels")
+        assert levels == json.loads(json.dumps(flat_summary(rows))), f"{name}: tables.json lacks the intervals"
+        entries = [levels]
+        while entries:  # level -> fields, or level -> condition -> fields, activities -> level -> fields
             e = entries.pop()
             if "success" in e:
                 assert set(e) == set(FLAT_FIELDS), (name, e)
             else:
                 entries += list(e.values())
+
+
+def _leaves(d: dict, prefix: str = ""):
+    """DVC's columns of a metrics file: dicts flattened to dotted keys, lists dropped."""
+    for k, v in d.items():
+        if isinstance(v, dict):
+            yield from _leaves(v, f"{prefix}{k}.")
+        elif not isinstance(v, list):
+            yield f"{prefix}{k}"
+
+
+def _declared_metric_files() -> list[str]:
+    """Every metrics file of dvc.yaml, foreach stages expanded over their params.yaml section."""
+    params, files = _params(), []
+    for stage in yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"].values():
+        body = stage.get("do", stage)
+        keys = [None]
+        if "foreach" in stage:
+            section = stage["foreach"].removeprefix("${").removesuffix("}")
+            keys = list(params[section])
+        for m in body.get("metrics", []):
+            path = next(iter(m)) if isinstance(m, dict) else m
+            files += [path if key is None else path.replace("${key}", key) for key in keys]
+    return files
+
+
+def _metric_columns(path: str) -> list[str]:
+    """The columns ``path`` gives `dvc exp show`: an evaluation's summary.json as its stage writes it from the
+    committed rows (the committed file must equal it: the test above), any other file as committed."""
+    file = REPO / path
+    if file.name == "summary.json" and file.parent.parent == RESULTS / "evaluation":
+        rows = read_rows(file.parent / "episodes.csv")
+        assert rows, f"{path}: no committed rows"
+        return list(_leaves(metric_summary(tables(rows)["levels"])))
+    assert file.is_file(), f"{path}: declared a metric in dvc.yaml, not committed"
+    return list(_leaves(json.loads(file.read_text())))
+
+
+def test_dvc_exp_show_has_a_readable_number_of_metric_columns_with_every_evaluations_success():
+    files = _declared_metric_files()
+    evals = [f"results/evaluation/{e}/summary.json" for e in _params()["evals"]]
+    assert set(evals) <= set(files) and "results/augmentation/metrics.json" in files
+    columns = {f: _metric_columns(f) for f in files}
+    total = sum(len(c) for c in columns.values())
+    assert total <= MAX_METRIC_COLUMNS, f"{total} metric columns (at most {MAX_METRIC_COLUMNS}): " \
+        f"{sorted(((len(c), f) for f, c in columns.items()), reverse=True)[:5]}"
+    for f in evals:
+        assert columns[f] and all(c.endswith("success") for c in columns[f]), (f, columns[f])
+    successes = sum(c.endswith("success") for cs in columns.values() for c in cs)
+    assert successes == sum(len(columns[f]) for f in evals) >= len(evals)
 
 
 def test_committed_training_metrics_are_the_runs_final_numbers():

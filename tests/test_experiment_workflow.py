@@ -14,7 +14,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 #: The comparison the README suggests, read from it (tests/test_pipeline_smoke.py runs it on the
-#: smoke pipeline): the experiment, the success rates and the params.
+#: smoke pipeline): the experiment, the success rates and the params it changed.
 COMPARE = ("--only-changed", "--drop",
            re.search(r"dvc exp show --only-changed --drop '([^']+)'", (REPO / "README.md").read_text()).group(1))
 
@@ -24,8 +24,9 @@ rate = yaml.safe_load(open("params.yaml"))["runs"][run]["rate"]
 os.makedirs(f"results/evaluation/{run}", exist_ok=True)
 os.makedirs("runs", exist_ok=True)
 open(f"runs/{run}.pt", "w").write(str(rate))
-json.dump({"L1": {"success": rate, "ci_low": 0.0, "ci_high": 1.0, "n": 10}},
-          open(f"results/evaluation/{run}/summary.json", "w"))
+os.makedirs("results/training", exist_ok=True)
+json.dump({"L1": {"success": rate}}, open(f"results/evaluation/{run}/summary.json", "w"))
+json.dump({"val_loss": 1 - rate}, open(f"results/training/{run}_summary.json", "w"))
 '''
 DVC_YAML = '''stages:
   eval:
@@ -37,6 +38,7 @@ DVC_YAML = '''stages:
       outs: ["runs/${key}.pt"]
       metrics:
         - results/evaluation/${key}/summary.json: {cache: false}
+        - results/training/${key}_summary.json: {cache: false}
 '''
 
 
@@ -68,8 +70,10 @@ def test_the_readme_experiment_path(project):
     assert run("git", "status", "--porcelain") == ""   # the working tree keeps the committed results
     table = run(*dvc, "exp", "show", "--csv", *COMPARE).splitlines()
     header = table[0].split(",")
-    # The changed param beside the success of the evaluation it re-ran; `a` (not re-run) drops out.
+    # The changed param beside the success of the evaluation it re-ran; `a` (not re-run) drops out, and so
+    # do the run's other metrics (its validation loss) and the dependencies' hashes.
     assert [c for c in header if "/" in c] == ["results/evaluation/b/summary.json:L1.success"], header
+    assert header == ["Experiment", "rev", "typ", "results/evaluation/b/summary.json:L1.success", "runs.b.rate"]
     assert "runs.b.rate" in header and any(line.startswith("b_up,") and ",0.75," in line for line in table)
     show = json.loads(run(*dvc, "exp", "show", "--json"))
     (exp,) = [e for row in show for e in row.get("experiments") or [] if e["name"] == "b_up"]
@@ -83,12 +87,29 @@ def test_the_readme_experiment_path(project):
     assert (root / "runs/b.pt").read_text() == "0.25" and run("git", "status", "--porcelain") == ""
 
 
-def test_the_comparison_keeps_every_section_of_params_yaml():
+def _param_keys(node, prefix=""):
+    for k, v in node.items():
+        if isinstance(v, dict) and v:
+            yield from _param_keys(v, f"{prefix}{k}.")
+        else:
+            yield f"{prefix}{k}"
+
+
+def test_the_comparison_keeps_every_param_and_success_rate_and_drops_the_dependencies():
     import yaml
 
-    sections = set(yaml.safe_load((REPO / "params.yaml").read_text())) - {"profiles"}   # merged into the rest
-    kept = set(COMPARE[2].split("(scale|")[1].split(")")[0].split("|")) | {"scale"}
-    assert sections <= kept, sorted(sections - kept)
+    drop = re.compile(COMPARE[2])   # DVC drops the columns the pattern matches (re.match)
+    params = yaml.safe_load((REPO / "params.yaml").read_text())
+    params.pop("profiles")          # merged into the rest
+    kept = [k for k in _param_keys(params) if drop.match(k)]
+    assert not kept, f"the comparison drops params {kept[:5]}"
+    for col in ("results/evaluation/mt_act/summary.json:L1.success", "L1.blocked_1.success", "activities.L1.success"):
+        assert not drop.match(col), col
+    stages = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
+    deps = {d for s in stages.values() for d in s.get("do", s).get("deps", [])}
+    assert deps and not [d for d in deps if not drop.match(d)], "a dependency's hash column is kept"
+    for col in ("Created", "results/training/mt_act_summary.json:val_loss"):
+        assert drop.match(col), col
 
 
 def test_the_readme_documents_this_path():

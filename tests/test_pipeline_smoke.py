@@ -341,11 +341,15 @@ def test_exp_show_has_every_evaluations_success_and_the_comparison_fits(smoke_ex
     metrics = {f: dict(_leaves(m.get("data") or {})) for f, m in exp["metrics"].items()}
     for name in _params(smoke_experiment.root)["evals"]:
         leaves = metrics[f"results/evaluation/{name}/summary.json"]
-        assert any(k.endswith("success") for k in leaves) and all(
-            isinstance(v, (int, float)) for v in leaves.values()), (name, leaves)
+        assert leaves and all(k.endswith("success") for k in leaves) and all(
+            isinstance(v, (int, float)) for v in leaves.values()), (name, leaves)   # intervals: tables.json
     header = smoke_experiment.table.splitlines()[0].split(",")
-    # the param the experiment changed beside success rates, and nothing else
-    assert [c for c in header if not c.endswith("success")] == ["Experiment", "rev", "typ", "scale"], header
+    # the param the experiment changed beside success rates (and the augmentation's headline numbers, whose
+    # keys name no file); the dependencies' hashes and the runs' final numbers are dropped
+    others = [c for c in header if not c.endswith("success")]
+    augmentation = set(metrics["results/augmentation/metrics.json"])
+    assert others[:3] == ["Experiment", "rev", "typ"] and others[-1] == "scale", header
+    assert set(others[3:-1]) <= augmentation, header
     assert len(header) < 150
     assert {f"results/evaluation/{n}/summary.json:L1.success" for n in ("mt_act", "vil", "abl_base")} <= set(header)
 

@@ -1,4 +1,5 @@
-"""summary.json holds scalars only (what DVC shows as metrics); tables.json holds the tables."""
+"""summary.json holds the success rates only (what DVC shows as metrics); tables.json holds their intervals,
+episode counts and the tables."""
 
 import json
 
@@ -7,7 +8,7 @@ import pytest
 from roboagent_study.cli import main
 from roboagent_study.evaluation import metrics
 from roboagent_study.evaluation.results import EPISODE_COLUMNS, read_rows, write_rows_atomic
-from roboagent_study.evaluation.summary import rewrite_summaries
+from roboagent_study.evaluation.summary import METRIC_FIELDS, rewrite_summaries
 
 
 def _row(task="slide_open_drawer", success=1, kind="task", level="L1", condition="none", episode=0, activity=""):
@@ -53,11 +54,14 @@ def test_evaluate_writes_scalar_metrics_and_the_tables_beside(tmp_path):
     assert rc == 0
     summary = json.loads((out / "summary.json").read_text())
     leaves = dict(_leaves(summary))
-    # Every leaf a number (DVC drops lists: the old by_level / by_task lists showed no success rate).
-    assert set(leaves) == {f"L1.{f}" for f in metrics.FLAT_FIELDS}, leaves
-    assert leaves["L1.n"] == 1 and leaves["L1.success"] in (0.0, 1.0)
+    # One number per success rate (DVC drops lists: the old by_level / by_task lists showed no success rate;
+    # intervals and episode counts were three more columns per rate).
+    assert set(leaves) == {"L1.success"}, leaves
+    assert leaves["L1.success"] in (0.0, 1.0)
     tables = json.loads((out / "tables.json").read_text())
     assert tables["by_task"][0]["task"] == "plunge_toaster"
+    assert tables["levels"]["L1"]["n"] == 1 and tables["levels"]["L1"]["success"] == leaves["L1.success"]
+    assert set(tables["levels"]["L1"]) == set(metrics.FLAT_FIELDS)
 
 
 def test_rewrite_from_rows_and_cli(tmp_path, capsys):
@@ -66,9 +70,10 @@ def test_rewrite_from_rows_and_cli(tmp_path, capsys):
     (tmp_path / "summary.json").write_text(json.dumps({"by_level": [{"success_rate": 1}]}))   # the old form
     assert main(["eval-summary", str(tmp_path)]) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert summary == metrics.flat_summary(read_rows(tmp_path / "episodes.csv"))
-    assert summary["L1"]["success"] == pytest.approx(2 / 3)
-    assert json.loads((tmp_path / "tables.json").read_text())["by_level"][0]["n"] == 3
+    assert summary == {"L1": {"success": pytest.approx(2 / 3)}}
+    tables = json.loads((tmp_path / "tables.json").read_text())
+    assert tables["levels"] == metrics.flat_summary(read_rows(tmp_path / "episodes.csv"))
+    assert tables["by_level"][0]["n"] == 3 and tables["levels"]["L1"]["n"] == 3
     assert not list(tmp_path.glob(".*.tmp"))
 
 
@@ -83,3 +88,16 @@ def test_rewrite_refuses_a_folder_without_rows(tmp_path, capsys):
     # the CLI checks every folder before writing any (nothing half-done)
     assert main(["eval-summary", str(other), str(tmp_path / "missing")]) == 2
     assert "missing" in capsys.readouterr().err and not (other / "summary.json").exists()
+
+
+def test_summary_json_keeps_only_the_success_of_every_entry_and_tables_json_the_rest(tmp_path):
+    rows = [_row(condition=c, success=int(c == "none"), episode=i) for c in ("none", "blocked_1") for i in range(2)]
+    rows += [_row(task="", kind="activity", activity="heat_soup", success=1, episode=i) for i in range(3)]
+    write_rows_atomic(tmp_path / "episodes.csv", rows)
+    rewrite_summaries(tmp_path)
+    summary = dict(_leaves(json.loads((tmp_path / "summary.json").read_text())))
+    tables = dict(_leaves(json.loads((tmp_path / "tables.json").read_text())["levels"]))
+    assert summary == {"L1.none.success": 1.0, "L1.blocked_1.success": 0.0, "activities.L1.success": 1.0}
+    assert METRIC_FIELDS == ("success",)
+    assert {k for k in tables if k.endswith(".success")} == set(summary)   # every rate, with its interval beside
+    assert tables["L1.blocked_1.n"] == 2 and tables["activities.L1.n"] == 3 and "L1.none.ci_low" in tables

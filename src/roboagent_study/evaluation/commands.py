@@ -262,9 +262,9 @@ def add_summary_command(subparsers) -> None:
     parser = subparsers.add_parser(
         "eval-summary",
         help="rewrite evaluations' summary.json (DVC metrics) and tables.json from their episodes.csv",
-        description="Recompute each results folder's summary.json (success, 95%% Wilson interval and "
-                    "episodes per level, and per condition where there are several) and tables.json "
-                    "(per task, per activity) from the per-episode rows already there.",
+        description="Recompute each results folder's summary.json (the success rate per level, and per "
+                    "condition where there are several) and tables.json (their 95%% Wilson intervals and "
+                    "episodes; per task, per activity) from the per-episode rows already there.",
     )
     parser.add_argument("folders", nargs="+", metavar="FOLDER", help="results folders, e.g. results/evaluation/*")
     parser.set_defaults(handler=_eval_summary)
