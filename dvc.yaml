@@ -116,6 +116,8 @@ stages:
       - src/roboagent_study/analysis/figures.py
     outs:
       - build/notebooks/01_dataset.ipynb
+      - results/notebooks/01_dataset.ipynb:   # the executed copy kept in git (figures inline, at most 3 MB)
+          cache: false
       - results/dataset:
           cache: false
 
@@ -154,6 +156,8 @@ stages:
       - src/roboagent_study/analysis/figures.py
     outs:
       - build/notebooks/02_augmentation.ipynb
+      - results/notebooks/02_augmentation.ipynb:   # the executed copy kept in git (figures inline, at most 3 MB)
+          cache: false
       - results/augmentation/augmentation.png:
           cache: false
       - results/augmentation/augmentation.pdf:
@@ -375,6 +379,8 @@ stages:
       - src/roboagent_study/analysis/training_figs.py
     outs:
       - build/notebooks/03_training.ipynb
+      - results/notebooks/03_training.ipynb:   # the executed copy kept in git (figures inline, at most 3 MB)
+          cache: false
       - results/figures/training_curves.png: {cache: false}
       - results/figures/training_curves.pdf: {cache: false}
       - results/figures/training_time.png: {cache: false}
@@ -427,6 +433,8 @@ stages:
       - src/roboagent_study/analysis/videos.py
     outs:
       - build/notebooks/04_evaluation.ipynb
+      - results/notebooks/04_evaluation.ipynb:   # the executed copy kept in git (figures inline, at most 3 MB)
+          cache: false
       - results/videos:         # a few rollout GIFs, kept in git (report.videos_max_mb)
           cache: false
       - results/figures/l1_comparison.png: {cache: false}
@@ -500,6 +508,8 @@ stages:
       - src/roboagent_study/analysis/study_figs.py
     outs:
       - build/notebooks/05_ablations.ipynb
+      - results/notebooks/05_ablations.ipynb:   # the executed copy kept in git (figures inline, at most 3 MB)
+          cache: false
       - results/figures/ablations.png: {cache: false}
       - results/figures/ablations.pdf: {cache: false}
       - results/figures/data_size.png: {cache: false}
@@ -539,6 +549,8 @@ stages:
       - src/roboagent_study/analysis/study_figs.py
     outs:
       - build/notebooks/06_plasticity.ipynb
+      - results/notebooks/06_plasticity.ipynb:   # the executed copy kept in git (figures inline, at most 3 MB)
+          cache: false
       - results/figures/plasticity_new_task.png: {cache: false}
       - results/figures/plasticity_new_task.pdf: {cache: false}
       - results/figures/plasticity_original.png: {cache: false}
@@ -618,6 +630,8 @@ stages:
       - src/roboagent_study/analysis/summary.py
     outs:
       - build/notebooks/07_report.ipynb
+      - results/notebooks/07_report.ipynb:   # the executed copy kept in git (figures inline, at most 3 MB)
+          cache: false
       - results/figures/run_times.png: {cache: false}
       - results/figures/run_times.pdf: {cache: false}
       - results/tables/claims.csv: {cache: false}

@@ -1,38 +1,310 @@
 """Running the study's notebooks with papermill (``roboagent-study notebook NAME -p key value``).
 
-Notebooks are kept in git as jupytext percent scripts (``notebooks/NN_name.py``); running one
-converts it to a notebook, executes it with papermill (parameters injected after the cell
-tagged ``parameters``) and writes the executed copy under ``build/notebooks/`` (a pipeline
-output, never a source).
+Notebooks are kept in git as jupytext percent scripts without outputs (``notebooks/NN_name.py``);
+running one converts it to a notebook, executes it with papermill (parameters injected after the
+cell tagged ``parameters``) and writes two executed copies:
+
+- ``build/notebooks/NN_name.ipynb``: as executed (a pipeline output, in DVC's cache);
+- ``results/notebooks/NN_name.ipynb``: the copy kept in git, which a reader of a fresh clone opens
+  (a code host's notebook viewer, ``make lab``): no timings, no path of this machine, and its images
+  downsized until it takes at most ``max_notebook_bytes`` (3 MB, and every notebook together 15 MB).
+
+Exploring never destroys. Run by hand (not by DVC) where some of its stage's inputs are missing (a
+fresh clone has none of the data sets, runs and recorded rollouts DVC keeps in its cache), a notebook
+would rebuild committed results from less than they were built from: the evaluation notebook would
+delete the committed GIFs and draw an empty rollout strip. So it runs in a scratch copy of the
+repository instead, ``build/scratch/NN_name/`` (``results/`` copied, everything else linked), its first
+output says so and lists what is missing, and the committed files stay as they are (``workdir``). Under
+DVC (``$DVC_STAGE`` set), with every input at hand, or outside a DVC project, it runs in place.
 """
 
 from __future__ import annotations
 
 import argparse
+import base64
+import io
 import os
+import re
+import shutil
+import site
+import sys
+import tempfile
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
+
+EXECUTED_DIR = "build/notebooks"
+COMMITTED_DIR = "results/notebooks"
+SCRATCH_DIR = "build/scratch"
+MB = 1_000_000
+#: A committed notebook's size cap, and every committed notebook's together (a code host renders them).
+MAX_NOTEBOOK_BYTES = 3 * MB
+MAX_TOTAL_BYTES = 15 * MB
+#: Image widths tried, as a share of each image's own width, until the notebook fits its cap.
+IMAGE_SCALES = (1.0, 0.75, 0.5, 0.35, 0.25, 0.18)
+IMAGE_TYPES = ("image/png", "image/gif", "image/jpeg")
+#: What a scratch copy leaves out: the DVC project (a scratch run is no stage) and git.
+SCRATCH_SKIP = (".git", ".dvc", "dvc.yaml", "dvc.lock", "build", "results")
+#: The tag of the cell a scratch run opens with.
+SCRATCH_TAG = "scratch-note"
+#: An absolute path of a machine in a committed notebook's text (a traceback, a warning, a printed path).
+ABSOLUTE_PATH = re.compile(r"(?<![\w.~:/-])/(?:home|root|work|tmp|usr|opt|var|mnt|srv|Users|private)/[\w.-]+")
+
+
+# --------------------------------------------------------------------------------------
+# where a run writes
+@dataclass(frozen=True)
+class Workdir:
+    """Where a notebook runs: ``path`` (the repository, or its scratch copy), the DVC stage that runs
+    the notebook, and the inputs of that stage missing here (non-empty: ``path`` is a scratch copy)."""
+
+    path: Path
+    stage: str | None = None
+    missing: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def scratch(self) -> bool:
+        return bool(self.missing)
+
+    def note(self, notebook: str) -> str:
+        """The scratch run's first output (Markdown)."""
+        shown = ", ".join(f"`{m}`" for m in self.missing[:8]) + (f" and {len(self.missing) - 8} more"
+                                                                    if len(self.missing) > 8 else "")
+        return (f"**A scratch run.** This notebook ran by hand, without some of the inputs of its stage "
+                f"`{self.stage}` (missing here: {shown}; DVC keeps them in its cache). So that the committed "
+                f"results are not rebuilt from less than they were, it ran in a scratch copy of the repository, "
+                f"`{SCRATCH_DIR}/{notebook}/`, and wrote every file there: `results/` is left as committed. "
+                f"`dvc repro {self.stage}` rebuilds them from the full inputs.")
+
+
+def stage_inputs(notebook: str, root: str | os.PathLike = ".") -> tuple[str | None, list[str]]:
+    """The DVC stage whose command runs ``notebook``, and those of its inputs missing at ``root``: a
+    dep that is not there, or another stage's output inside a dep folder that is not (the recorded
+    rollouts under ``results/evaluation``, which git does not hold). (None, []) outside a DVC project."""
+    root = Path(root)
+    if not (root / "dvc.yaml").is_file():
+        return None, []
+    from dvc.repo import Repo
+
+    with Repo(str(root)) as repo:
+        stages = list(repo.index.stages)
+        runs = [s for s in stages if re.search(rf"roboagent-study notebook {re.escape(notebook)}(\s|$)", s.cmd or "")]
+        if len(runs) != 1:
+            raise ValueError(f"{len(runs)} stages of {root / 'dvc.yaml'} run notebook {notebook!r}; expected one")
+        stage = runs[0]
+        deps = [d.def_path for d in stage.deps]
+        outs = [o.def_path for s in stages if s is not stage for o in s.outs]
+    inside = [o for o in outs if any(o != d and o.startswith(d.rstrip("/") + "/") for d in deps)]
+    missing = [p for p in [*deps, *inside] if not (root / p).exists()]
+    return stage.addressing, list(dict.fromkeys(missing))
+
+
+def workdir(notebook: str, root: str | os.PathLike = ".") -> Workdir:
+    """Where ``notebook`` runs: in place under DVC, or with every input of its stage at hand; else in
+    a fresh scratch copy of ``root`` (``make_scratch``)."""
+    root = Path(root)
+    if os.environ.get("DVC_STAGE"):
+        return Workdir(root)
+    stage, missing = stage_inputs(notebook, root)
+    if not missing:
+        return Workdir(root, stage)
+    return Workdir(make_scratch(notebook, root), stage, tuple(missing))
+
+
+def make_scratch(notebook: str, root: str | os.PathLike = ".") -> Path:
+    """``<root>/build/scratch/<notebook>/``, made afresh: ``results/`` copied, ``build/params`` and every
+    other entry of ``root`` linked (relative links), the DVC project and git left out (``SCRATCH_SKIP``)."""
+    root = Path(root)
+    scratch = root / SCRATCH_DIR / notebook
+    if scratch.exists():
+        shutil.rmtree(scratch)
+    (scratch / "build").mkdir(parents=True)
+    up = Path(*[".."] * len(scratch.relative_to(root).parts))
+    for entry in sorted(root.iterdir()):
+        if entry.name not in SCRATCH_SKIP:
+            (scratch / entry.name).symlink_to(up / entry.name)
+    if (root / "build" / "params").exists():
+        (scratch / "build" / "params").symlink_to(Path("..") / up / "build" / "params")
+    if (root / "results").is_dir():
+        shutil.copytree(root / "results", scratch / "results", symlinks=True)
+    return scratch
+
+
+# --------------------------------------------------------------------------------------
+# the committed copy
+def max_notebook_bytes(count: int) -> int:
+    """Each committed notebook's share of the caps, where ``count`` notebooks are committed."""
+    if count < 1:
+        raise ValueError(f"count must be >= 1, got {count!r}")
+    return min(MAX_NOTEBOOK_BYTES, MAX_TOTAL_BYTES // count)
+
+
+def machine_paths(roots: Iterable[str | os.PathLike] = ()) -> list[tuple[str, str]]:
+    """(absolute path, what it reads as) for ``scrub``, longest first: ``roots`` (the repository and
+    where the notebook ran) as ``.``, the Python installation, the home folder, the temporary folder."""
+    pairs = [(str(Path(r).resolve()), ".") for r in roots]
+    pairs += [(p, "<site-packages>") for p in [*site.getsitepackages(), site.getusersitepackages()]]
+    pairs += [(sys.prefix, "<python>"), (sys.base_prefix, "<python>"), (str(Path.home()), "~"),
+              (tempfile.gettempdir(), "<tmp>")]
+    pairs = [(p.rstrip("/"), r) for p, r in pairs if p and p.rstrip("/") not in ("", ".")]
+    return sorted(dict(pairs).items(), key=lambda pr: -len(pr[0]))
+
+
+def _text_fields(nb) -> Iterable[tuple[Any, str]]:
+    """(container, key) of every text of the outputs of ``nb`` (images and other binaries left out)."""
+    for cell in nb.cells:
+        for out in cell.get("outputs", []):
+            for key in ("text", "evalue", "traceback"):
+                if key in out:
+                    yield out, key
+            for mime in out.get("data", {}):
+                if mime not in IMAGE_TYPES and not mime.startswith("application/pdf"):
+                    yield out["data"], mime
+
+
+def _replace(value, pairs: Sequence[tuple[str, str]]):
+    if isinstance(value, list):
+        return [_replace(v, pairs) for v in value]
+    if isinstance(value, str):
+        for path, short in pairs:
+            value = value.replace(path, short)
+    return value
+
+
+def scrub(nb, roots: Iterable[str | os.PathLike] = ()) -> None:
+    """Drop what depends on the machine or the moment (papermill's and the kernel's timings, the
+    temporary paths it ran from) and replace this machine's paths (``machine_paths``) in every output."""
+    pairs = machine_paths(roots)
+    pm = nb.metadata.get("papermill", {})
+    nb.metadata["papermill"] = {k: pm[k] for k in ("parameters",) if k in pm}
+    for cell in nb.cells:
+        for key in ("papermill", "execution"):
+            cell.metadata.pop(key, None)
+    for container, key in _text_fields(nb):
+        container[key] = _replace(container[key], pairs)
+
+
+def absolute_paths(nb) -> list[str]:
+    """Every absolute path of a machine (``ABSOLUTE_PATH``) in the outputs of ``nb``, with its cell."""
+    found = []
+    for i, cell in enumerate(nb.cells):
+        for out in cell.get("outputs", []):
+            texts = [out.get(k) for k in ("text", "evalue", "traceback")]
+            texts += [v for m, v in out.get("data", {}).items() if m not in IMAGE_TYPES]
+            for text in texts:
+                text = "\n".join(text) if isinstance(text, list) else text
+                if isinstance(text, str):
+                    found += [f"cell {i}: {m.group(0)}" for m in ABSOLUTE_PATH.finditer(text)]
+    return found
+
+
+def _resize(data: bytes, mime: str, scale: float) -> bytes:
+    """An image (PNG, GIF with every frame, JPEG) at ``scale`` of its width, re-encoded."""
+    from PIL import Image, ImageSequence
+
+    img = Image.open(io.BytesIO(data))
+    size = (max(1, round(img.width * scale)), max(1, round(img.height * scale)))
+    buf = io.BytesIO()
+    if mime == "image/gif":
+        frames = [f.convert("RGB").resize(size, Image.LANCZOS) for f in ImageSequence.Iterator(img)]
+        frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:], optimize=True,
+                       duration=img.info.get("duration", 200), loop=img.info.get("loop", 0))
+    elif mime == "image/jpeg":
+        img.convert("RGB").resize(size, Image.LANCZOS).save(buf, format="JPEG", quality=85)
+    else:
+        img.resize(size, Image.LANCZOS).save(buf, format="PNG", optimize=True)
+    return buf.getvalue()
+
+
+def fit_images(nb, max_bytes: int) -> float:
+    """Downsize every image output of ``nb`` by the largest ``IMAGE_SCALES`` share at which the notebook
+    (as ``nbformat`` writes it) takes at most ``max_bytes``; the share used. ValueError naming the
+    smallest size reached if even the smallest share does not fit."""
+    import nbformat
+
+    images = [(out["data"], mime, base64.b64decode("".join(out["data"][mime])))
+              for cell in nb.cells for out in cell.get("outputs", []) for mime in IMAGE_TYPES
+              if mime in out.get("data", {})]
+    size = len(nbformat.writes(nb).encode())
+    for scale in IMAGE_SCALES:
+        if scale < 1:
+            for data, mime, raw in images:
+                data[mime] = base64.b64encode(_resize(raw, mime, scale)).decode()
+            size = len(nbformat.writes(nb).encode())
+        if size <= max_bytes:
+            return scale
+        if not images:
+            break
+    raise ValueError(f"the executed notebook takes {size} bytes with its {len(images)} images at "
+                     f"{IMAGE_SCALES[-1]:g} of their width, over its cap of {max_bytes} bytes")
+
+
+def committed_copy(executed: str | os.PathLike, dest: str | os.PathLike, max_bytes: int,
+                   roots: Iterable[str | os.PathLike] = ()) -> Path:
+    """The executed notebook ``executed`` written to ``dest`` as git keeps it: ``scrub``-bed, its
+    images fitted to ``max_bytes`` (``fit_images``), atomically. ValueError if an output still holds
+    an absolute path of the machine (nothing is written)."""
+    import nbformat
+
+    nb = nbformat.read(str(executed), as_version=4)
+    scrub(nb, roots)
+    left = absolute_paths(nb)
+    if left:
+        raise ValueError(f"{executed}: outputs hold absolute paths of this machine, not written to {dest}: "
+                         f"{left[:5]}")
+    fit_images(nb, max_bytes)
+    dest = Path(dest)
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    tmp = dest.with_name(f".{dest.name}.tmp")
+    tmp.write_text(nbformat.writes(nb))
+    os.replace(tmp, dest)
+    return dest
+
+
+# --------------------------------------------------------------------------------------
+# running
+def _note_cell(text: str):
+    import nbformat
+
+    cell = nbformat.v4.new_code_cell(f"# {SCRATCH_TAG}: added by roboagent_study.notebooks for a run by hand\n"
+                                     f"from IPython.display import Markdown\nMarkdown({text!r})")
+    cell.metadata["tags"] = [SCRATCH_TAG]
+    return cell
 
 
 def run_notebook(name: str, parameters: dict | None = None, notebooks_dir: str = "notebooks",
-                 out_dir: str = "build/notebooks", kernel: str = "python3") -> Path:
+                 root: str | os.PathLike = ".", kernel: str = "python3") -> Path:
+    """Execute notebook ``name`` (``notebooks_dir/<name>.py`` under ``root``) where ``workdir`` says,
+    writing its executed copy to ``EXECUTED_DIR`` and its committed copy to ``COMMITTED_DIR`` there;
+    the executed copy's path."""
     import jupytext
     import papermill
 
-    src = Path(notebooks_dir) / (name if name.endswith(".py") else f"{name}.py")
+    root = Path(root)
+    stem = name.removesuffix(".py")
+    src = root / notebooks_dir / f"{stem}.py"
     if not src.exists():
-        available = sorted(p.stem for p in Path(notebooks_dir).glob("*.py"))
+        available = sorted(p.stem for p in (root / notebooks_dir).glob("*.py"))
         raise FileNotFoundError(f"no notebook {src}; available: {available}")
-    out = Path(out_dir)
+    where = workdir(stem, root)
+    out = where.path / EXECUTED_DIR
     out.mkdir(parents=True, exist_ok=True)
     nb = jupytext.read(src)
     nb.metadata["kernelspec"] = {"name": kernel, "display_name": "Python 3", "language": "python"}
-    source = out / f".{src.stem}.source.ipynb"
+    if where.scratch:
+        nb.cells.insert(0, _note_cell(where.note(stem)))
+        print(f"{stem}: a scratch run in {where.path} (missing: {', '.join(where.missing)})", file=sys.stderr)
+    source = out / f".{stem}.source.ipynb"
     jupytext.write(nb, source)
-    executed = out / f"{src.stem}.ipynb"
-    tmp = out / f".{src.stem}.running.ipynb"
+    executed = out / f"{stem}.ipynb"
+    tmp = out / f".{stem}.running.ipynb"
     try:
         papermill.execute_notebook(str(source), str(tmp), parameters=parameters or {}, kernel_name=kernel,
-                                   cwd=os.getcwd(), progress_bar=False)
+                                   cwd=str(where.path), progress_bar=False)
+        count = max(1, len(list((root / notebooks_dir).glob("*.py"))))
+        committed_copy(tmp, where.path / COMMITTED_DIR / f"{stem}.ipynb", max_notebook_bytes(count),
+                       roots=[root, where.path])
         os.replace(tmp, executed)
     finally:
         source.unlink(missing_ok=True)
