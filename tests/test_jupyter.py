@@ -1,6 +1,8 @@
 """Interactive exploration: `make lab`'s JupyterLab (notebooks/lab/jupyter_lab_config.py) serves the
-jupytext scripts as notebooks, opens .py files as notebooks by default, and runs one through its
-kernel API at the smoke scale, from the repository root as the pipeline does."""
+jupytext scripts as notebooks, opens .py files as notebooks by default, shows the committed executed
+notebooks beside them (notebooks/executed -> results/notebooks) with their figures, refuses to save over
+the committed results, and runs a notebook through its kernel API at the smoke scale, from the
+repository root as the pipeline does."""
 
 import json
 import os
@@ -9,6 +11,7 @@ import socket
 import subprocess
 import sys
 import time
+import urllib.error
 import urllib.request
 import uuid
 from pathlib import Path
@@ -39,7 +42,9 @@ def _get(url: str, data: dict | None = None) -> dict:
 def lab(tmp_path_factory):
     root = tmp_path_factory.mktemp("lab_repo")
     for name in ("notebooks", "reference"):
-        shutil.copytree(REPO / name, root / name)
+        shutil.copytree(REPO / name, root / name, symlinks=True)
+    if (REPO / "results" / "notebooks").is_dir():   # what a fresh clone holds (none before the stages ran)
+        shutil.copytree(REPO / "results" / "notebooks", root / "results" / "notebooks")
     params = (REPO / "params.yaml").read_text()
     (root / "params.yaml").write_text(params.replace("\nscale: default", "\nscale: smoke", 1))
     port = _free_port()
@@ -81,6 +86,40 @@ def test_jupytext_scripts_open_as_notebooks(lab):
     assert any("parameters" in c["metadata"].get("tags", []) for c in cells)
     settings = _get(f"{url}/lab/api/settings/@jupyterlab/docmanager-extension:plugin")
     assert settings["schema"]["properties"]["defaultViewers"]["default"].get("python") == "Jupytext Notebook"
+
+
+def test_the_executed_notebooks_open_beside_the_sources_with_their_figures(lab):
+    url, _ = lab
+    listing = {e["name"]: e for e in _get(f"{url}/api/contents/notebooks")["content"]}
+    sources = sorted(n.removesuffix(".py") for n in listing if n[:2].isdigit() and n.endswith(".py"))
+    assert len(sources) == 7 and "executed" in listing, sorted(listing)
+    images = {}
+    for name in sources:
+        try:
+            model = _get(f"{url}/api/contents/notebooks/executed/{name}.ipynb?type=notebook&content=1")
+        except urllib.error.HTTPError as e:
+            raise AssertionError(f"notebooks/executed/{name}.ipynb (results/notebooks) does not open: {e}; "
+                                 "the notebook stages write it (dvc repro)") from e
+        images[name] = sum(k.startswith("image/") for c in model["content"]["cells"] for o in c.get("outputs", [])
+                           for k in o.get("data", {}))
+    assert all(images.values()), f"image outputs per executed notebook: {images}"
+
+
+def test_the_committed_results_are_not_saved_over_from_the_browser(lab):
+    url, root = lab
+    for path in ("results/notebooks/07_report.ipynb", "notebooks/executed/07_report.ipynb", "results/REPORT.md"):
+        with pytest.raises(urllib.error.HTTPError) as refused:
+            _put(f"{url}/api/contents/{path}", {"type": "file", "format": "text", "content": "overwritten"})
+        assert refused.value.code == 403, path
+    assert _put(f"{url}/api/contents/notes.md", {"type": "file", "format": "text", "content": "x"})  # elsewhere: saved
+    assert (root / "notes.md").read_text() == "x"
+
+
+def _put(url: str, data: dict) -> dict:
+    req = urllib.request.Request(url, data=json.dumps(data).encode(), method="PUT",
+                                 headers={"Authorization": f"token {TOKEN}", "Content-Type": "application/json"})
+    with urllib.request.urlopen(req, timeout=30) as r:
+        return json.loads(r.read())
 
 
 def _execute(ws, code: str) -> tuple[str, list[str]]:

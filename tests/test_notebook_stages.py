@@ -107,3 +107,36 @@ def test_check_written_names_what_a_notebook_forgot(tmp_path):
         raise AssertionError("a missing figure passed check_written")
     files[0].write_text("x")
     assert check_written("05_ablations", tmp_path) == files
+
+
+def test_every_notebook_stage_commits_its_executed_copy():
+    """The executed notebooks a fresh clone shows (``notebooks.committed_copy``): declared, in git, under the
+    caps, every code cell run without an error, no path of the machine, figures inline.
+
+    Until the notebook stages have been run since they declared these outs, the files are missing and this
+    fails (on purpose: a declared, uncommitted copy is what a reader of a fresh clone would miss)."""
+    import nbformat
+
+    from roboagent_study.notebooks import COMMITTED_DIR, MAX_TOTAL_BYTES, absolute_paths, max_notebook_bytes
+
+    stages = _notebook_stages()
+    declared = {nb: f"{COMMITTED_DIR}/{nb}.ipynb" for nb in stages}
+    for nb, path in declared.items():
+        assert _outs(_stages()[stages[nb]]).get(path, {}).get("cache") is False, f"{stages[nb]} does not commit {path}"
+        ignored = subprocess.run(["git", "check-ignore", "-q", path], cwd=REPO).returncode == 0
+        assert not ignored, f"{path} is git-ignored"
+    missing = sorted(p for p in declared.values() if not (REPO / p).is_file())
+    assert not missing, f"declared in dvc.yaml but not committed: {missing} (the notebook stages write them: dvc repro)"
+    cap, total = max_notebook_bytes(len(declared)), 0
+    for nb, path in declared.items():
+        size = (REPO / path).stat().st_size
+        total += size
+        assert size <= cap, f"{path}: {size} bytes, over its cap {cap}"
+        book = nbformat.read(str(REPO / path), as_version=4)
+        code = [c for c in book.cells if c.cell_type == "code"]
+        assert code and all(c.execution_count for c in code), f"{path}: a code cell did not run"
+        errors = [o for c in code for o in c.outputs if o.output_type == "error"]
+        assert not errors, f"{path}: {errors[0]['ename']}: {errors[0]['evalue']}"
+        assert absolute_paths(book) == [], f"{path}: {absolute_paths(book)[:3]}"
+        assert any("image/png" in o.get("data", {}) for c in code for o in c.outputs), f"{path}: no figure inline"
+    assert total <= MAX_TOTAL_BYTES

@@ -219,3 +219,13 @@ def test_a_failing_notebook_leaves_no_committed_copy(tmp_path, monkeypatch):
         notebooks.run_notebook("01_fail")
     assert not (tmp_path / "results" / "notebooks" / "01_fail.ipynb").exists()
     assert not list((tmp_path / "build" / "notebooks").glob("*.ipynb"))
+
+
+def test_make_labs_kernels_start_where_the_runner_would_run(project):
+    scratch = project / "build" / "scratch" / "09_x"
+    assert notebooks.kernel_cwd("notebooks/09_x.py", project) == scratch   # an input is missing here
+    assert notebooks.kernel_cwd("notebooks/executed/09_x.ipynb", project) == scratch
+    assert notebooks.kernel_cwd("notes/untitled.ipynb", project) == project
+    assert notebooks.kernel_cwd("", project) == project
+    (project / "results" / "evaluation" / "a" / "videos").mkdir()
+    assert notebooks.kernel_cwd("notebooks/09_x.py", project) == project

@@ -112,6 +112,17 @@ def workdir(notebook: str, root: str | os.PathLike = ".") -> Workdir:
     return Workdir(make_scratch(notebook, root), stage, tuple(missing))
 
 
+def kernel_cwd(path: str, root: str | os.PathLike, notebooks_dir: str = "notebooks") -> Path:
+    """Where ``make lab`` starts the kernel of the document at ``path`` (relative to ``root``): a study
+    notebook (its source ``notebooks/NN_name.py``, or an executed copy ``NN_name.ipynb``) where
+    ``workdir`` says, anything else at ``root`` (where the notebooks' relative paths point)."""
+    root = Path(root)
+    stem = Path(path).name.removesuffix(".py").removesuffix(".ipynb")
+    if (root / notebooks_dir / f"{stem}.py").is_file() and Path(path).suffix in (".py", ".ipynb"):
+        return workdir(stem, root).path
+    return root
+
+
 def make_scratch(notebook: str, root: str | os.PathLike = ".") -> Path:
     """``<root>/build/scratch/<notebook>/``, made afresh: ``results/`` copied, ``build/params`` and every
     other entry of ``root`` linked (relative links), the DVC project and git left out (``SCRATCH_SKIP``)."""
