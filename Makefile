@@ -42,7 +42,8 @@ repro: $(STAMP)
 	. $(VENV)/bin/activate && dvc repro $(DVC_ARGS) || rc=$$?; \
 	echo "$$start,$$(date -u +%FT%TZ),$$(( $$(date +%s) - t0 )),$$rc,$(DVC_ARGS)" >> results/repro_calls.csv; exit $$rc
 
-# notebooks/*.py open as notebooks; kernels start at the repo root; executed copies: build/notebooks/
+# notebooks/*.py open as notebooks, their executed copies beside them (notebooks/executed -> results/notebooks);
+# kernels start at the repo root, or in build/scratch/NN/ where a notebook's stage lacks inputs (a fresh clone)
 lab: $(STAMP)
 	$(VENV)/bin/jupyter lab --config=notebooks/lab/jupyter_lab_config.py $(LAB_ARGS)
 
