@@ -43,7 +43,7 @@ def test_augment_stage_is_the_cli_and_resumes():
 def _repo(tmp_path) -> Path:
     """A copy of the notebooks and params.yaml at the smoke scale (the gallery on the measured task)."""
     root = tmp_path / "repo"
-    shutil.copytree(REPO / "notebooks", root / "notebooks")
+    shutil.copytree(REPO / "notebooks", root / "notebooks", symlinks=True)   # notebooks/executed: a link
     params = (REPO / "params.yaml").read_text().replace("\nscale: default", "\nscale: smoke", 1)
     (root / "params.yaml").write_text(params.replace("gallery_task: pick_bowl_table", "gallery_task: pick_butter_drawer"))
     return root

@@ -174,6 +174,12 @@ def test_the_inputs_a_stage_lacks_include_other_stages_outputs_inside_its_dep_fo
     monkeypatch.delenv("DVC_STAGE")
     (project / "results" / "evaluation" / "a" / "videos").mkdir()
     assert notebooks.workdir("09_x", project) == notebooks.Workdir(project, "report_x")
+    # every input here, but settings other than the stage's: a scratch run too
+    where = notebooks.workdir("09_x", project, {"label": "y"})
+    assert where.scratch and where.changed == ("label='y'",) and "settings other than the stage's" in where.note("09_x")
+    monkeypatch.setenv("ROBOAGENT_SCALE", "smoke")
+    assert notebooks.workdir("09_x", project).changed == ("$ROBOAGENT_SCALE=smoke",)
+    monkeypatch.delenv("ROBOAGENT_SCALE")
     with pytest.raises(ValueError, match="0 stages of .* run notebook '10_y'"):
         notebooks.stage_inputs("10_y", project)
     assert notebooks.stage_inputs("09_x", project / "notebooks") == (None, [])   # no DVC project there

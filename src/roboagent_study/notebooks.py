@@ -13,9 +13,10 @@ Exploring never destroys. Run by hand (not by DVC) where some of its stage's inp
 fresh clone has none of the data sets, runs and recorded rollouts DVC keeps in its cache), a notebook
 would rebuild committed results from less than they were built from: the evaluation notebook would
 delete the committed GIFs and draw an empty rollout strip. So it runs in a scratch copy of the
-repository instead, ``build/scratch/NN_name/`` (``results/`` copied, everything else linked), its first
-output says so and lists what is missing, and the committed files stay as they are (``workdir``). Under
-DVC (``$DVC_STAGE`` set), with every input at hand, or outside a DVC project, it runs in place.
+repository instead, ``build/scratch/NN_name/`` (``results/`` copied, everything else linked), as it
+does with settings of its own (``-p key value``, another ``$ROBOAGENT_SCALE``); its first output says
+so and lists why, and the committed files stay as they are (``workdir``). Under DVC (``$DVC_STAGE``
+set), run by hand as its stage would be, or outside a DVC project, it runs in place.
 """
 
 from __future__ import annotations
@@ -33,6 +34,8 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from .params import SCALE_ENV
 
 EXECUTED_DIR = "build/notebooks"
 COMMITTED_DIR = "results/notebooks"
@@ -57,25 +60,33 @@ ABSOLUTE_PATH = re.compile(r"(?<![\w.~:/-])/(?:home|root|work|tmp|usr|opt|var|mn
 @dataclass(frozen=True)
 class Workdir:
     """Where a notebook runs: ``path`` (the repository, or its scratch copy), the DVC stage that runs
-    the notebook, and the inputs of that stage missing here (non-empty: ``path`` is a scratch copy)."""
+    the notebook, the inputs of that stage missing here, and the settings of this run that the stage's
+    own differ from (``parameters`` given, another ``$ROBOAGENT_SCALE``). Either non-empty: ``path`` is
+    a scratch copy."""
 
     path: Path
     stage: str | None = None
     missing: tuple[str, ...] = field(default_factory=tuple)
+    changed: tuple[str, ...] = field(default_factory=tuple)
 
     @property
     def scratch(self) -> bool:
-        return bool(self.missing)
+        return bool(self.missing or self.changed)
 
     def note(self, notebook: str) -> str:
         """The scratch run's first output (Markdown)."""
-        shown = ", ".join(f"`{m}`" for m in self.missing[:8]) + (f" and {len(self.missing) - 8} more"
-                                                                    if len(self.missing) > 8 else "")
-        return (f"**A scratch run.** This notebook ran by hand, without some of the inputs of its stage "
-                f"`{self.stage}` (missing here: {shown}; DVC keeps them in its cache). So that the committed "
-                f"results are not rebuilt from less than they were, it ran in a scratch copy of the repository, "
+        why = []
+        if self.missing:
+            shown = ", ".join(f"`{m}`" for m in self.missing[:8])
+            more = f" and {len(self.missing) - 8} more" if len(self.missing) > 8 else ""
+            why.append(f"without some of the inputs of its stage `{self.stage}` (missing here: {shown}{more}; "
+                       f"DVC keeps them in its cache)")
+        if self.changed:
+            why.append(f"with settings other than the stage's ({', '.join(f'`{c}`' for c in self.changed)})")
+        return (f"**A scratch run.** This notebook ran by hand, {' and '.join(why)}. So that the committed results "
+                f"are not rebuilt from other inputs than they were, it ran in a scratch copy of the repository, "
                 f"`{SCRATCH_DIR}/{notebook}/`, and wrote every file there: `results/` is left as committed. "
-                f"`dvc repro {self.stage}` rebuilds them from the full inputs.")
+                f"`dvc repro {self.stage}` rebuilds them from the stage's inputs.")
 
 
 def stage_inputs(notebook: str, root: str | os.PathLike = ".") -> tuple[str | None, list[str]]:
@@ -100,16 +111,30 @@ def stage_inputs(notebook: str, root: str | os.PathLike = ".") -> tuple[str | No
     return stage.addressing, list(dict.fromkeys(missing))
 
 
-def workdir(notebook: str, root: str | os.PathLike = ".") -> Workdir:
-    """Where ``notebook`` runs: in place under DVC, or with every input of its stage at hand; else in
-    a fresh scratch copy of ``root`` (``make_scratch``)."""
+def workdir(notebook: str, root: str | os.PathLike = ".", parameters: dict | None = None) -> Workdir:
+    """Where ``notebook`` runs: in place under DVC, outside a DVC project, or run by hand as its stage
+    would be (every input at hand, no ``parameters``, no other ``$ROBOAGENT_SCALE``); else in a fresh
+    scratch copy of ``root`` (``make_scratch``)."""
     root = Path(root)
     if os.environ.get("DVC_STAGE"):
         return Workdir(root)
     stage, missing = stage_inputs(notebook, root)
-    if not missing:
+    if stage is None:
+        return Workdir(root)
+    changed = [f"{k}={v!r}" for k, v in (parameters or {}).items()]
+    scale = os.environ.get(SCALE_ENV)
+    if scale and scale != _recorded_scale(root):
+        changed.append(f"${SCALE_ENV}={scale}")
+    if not (missing or changed):
         return Workdir(root, stage)
-    return Workdir(make_scratch(notebook, root), stage, tuple(missing))
+    return Workdir(make_scratch(notebook, root), stage, tuple(missing), tuple(changed))
+
+
+def _recorded_scale(root: Path) -> str | None:
+    import yaml
+
+    params = root / "params.yaml"
+    return (yaml.safe_load(params.read_text()) or {}).get("scale", "default") if params.is_file() else None
 
 
 def kernel_cwd(path: str, root: str | os.PathLike, notebooks_dir: str = "notebooks") -> Path:
@@ -298,14 +323,15 @@ def run_notebook(name: str, parameters: dict | None = None, notebooks_dir: str =
     if not src.exists():
         available = sorted(p.stem for p in (root / notebooks_dir).glob("*.py"))
         raise FileNotFoundError(f"no notebook {src}; available: {available}")
-    where = workdir(stem, root)
+    where = workdir(stem, root, parameters)
     out = where.path / EXECUTED_DIR
     out.mkdir(parents=True, exist_ok=True)
     nb = jupytext.read(src)
     nb.metadata["kernelspec"] = {"name": kernel, "display_name": "Python 3", "language": "python"}
     if where.scratch:
         nb.cells.insert(0, _note_cell(where.note(stem)))
-        print(f"{stem}: a scratch run in {where.path} (missing: {', '.join(where.missing)})", file=sys.stderr)
+        print(f"{stem}: a scratch run in {where.path} ({', '.join([*where.missing, *where.changed])})",
+              file=sys.stderr)
     source = out / f".{stem}.source.ipynb"
     jupytext.write(nb, source)
     executed = out / f"{stem}.ipynb"
