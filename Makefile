@@ -40,7 +40,8 @@ test-fast: $(STAMP)
 repro: $(STAMP)
 	. $(VENV)/bin/activate && python -m roboagent_study.repro $(DVC_ARGS)
 
-# notebooks/*.py open as notebooks; kernels start at the repo root; executed copies: build/notebooks/
+# notebooks/*.py open as notebooks, their executed copies beside them (notebooks/executed -> results/notebooks);
+# kernels start at the repo root, or in build/scratch/NN/ where a notebook's stage lacks inputs (a fresh clone)
 lab: $(STAMP)
 	$(VENV)/bin/jupyter lab --config=notebooks/lab/jupyter_lab_config.py $(LAB_ARGS)
 

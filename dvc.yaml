@@ -119,6 +119,8 @@ stages:
       - src/roboagent_study/analysis/figures.py
     outs:
       - build/notebooks/01_dataset.ipynb
+      - results/notebooks/01_dataset.ipynb:   # the executed copy kept in git (figures inline, at most 3 MB)
+          cache: false
       - results/dataset:
           cache: false
 
@@ -162,6 +164,8 @@ stages:
       - src/roboagent_study/analysis/figures.py
     outs:
       - build/notebooks/02_augmentation.ipynb
+      - results/notebooks/02_augmentation.ipynb:   # the executed copy kept in git (figures inline, at most 3 MB)
+          cache: false
       - results/augmentation/augmentation.png:
           cache: false
       - results/augmentation/augmentation.pdf:
@@ -313,10 +317,10 @@ stages:
             cache: false
         - results/evaluation/${key}/eval_config.json:
             cache: false
-        - results/evaluation/${key}/tables.json:   # per level, condition, task, activity
+        - results/evaluation/${key}/tables.json:   # intervals, episodes; per level, condition, task, activity
             cache: false
         - results/evaluation/${key}/videos
-      metrics:                  # success, 95% interval, episodes per level (and condition)
+      metrics:                  # the success rate per level (and condition): one column each in dvc exp show
         - results/evaluation/${key}/summary.json:
             cache: false
 
@@ -379,6 +383,7 @@ stages:
       - src/roboagent_study/analysis/__init__.py
       - src/roboagent_study/analysis/captions.py
       - src/roboagent_study/analysis/claims.py
+      - src/roboagent_study/analysis/config.py
       - src/roboagent_study/analysis/figures.py
       - src/roboagent_study/analysis/outputs.py
       - src/roboagent_study/analysis/generations.py
@@ -389,6 +394,8 @@ stages:
       - src/roboagent_study/analysis/training_figs.py
     outs:
       - build/notebooks/03_training.ipynb
+      - results/notebooks/03_training.ipynb:   # the executed copy kept in git (figures inline, at most 3 MB)
+          cache: false
       - results/figures/training_curves.png: {cache: false}
       - results/figures/training_curves.pdf: {cache: false}
       - results/figures/training_time.png: {cache: false}
@@ -429,6 +436,7 @@ stages:
       - src/roboagent_study/analysis/__init__.py
       - src/roboagent_study/analysis/captions.py
       - src/roboagent_study/analysis/claims.py
+      - src/roboagent_study/analysis/config.py
       - src/roboagent_study/analysis/figures.py
       - src/roboagent_study/analysis/outputs.py
       - src/roboagent_study/analysis/protocol.py
@@ -440,6 +448,8 @@ stages:
       - src/roboagent_study/analysis/videos.py
     outs:
       - build/notebooks/04_evaluation.ipynb
+      - results/notebooks/04_evaluation.ipynb:   # the executed copy kept in git (figures inline, at most 3 MB)
+          cache: false
       - results/videos:         # a few rollout GIFs, kept in git (report.videos_max_mb)
           cache: false
       - results/figures/l1_comparison.png: {cache: false}
@@ -503,6 +513,7 @@ stages:
       - src/roboagent_study/analysis/__init__.py
       - src/roboagent_study/analysis/captions.py
       - src/roboagent_study/analysis/claims.py
+      - src/roboagent_study/analysis/config.py
       - src/roboagent_study/analysis/figures.py
       - src/roboagent_study/analysis/outputs.py
       - src/roboagent_study/analysis/generations.py
@@ -512,6 +523,8 @@ stages:
       - src/roboagent_study/analysis/study_figs.py
     outs:
       - build/notebooks/05_ablations.ipynb
+      - results/notebooks/05_ablations.ipynb:   # the executed copy kept in git (figures inline, at most 3 MB)
+          cache: false
       - results/figures/ablations.png: {cache: false}
       - results/figures/ablations.pdf: {cache: false}
       - results/figures/data_size.png: {cache: false}
@@ -541,6 +554,7 @@ stages:
       - src/roboagent_study/analysis/__init__.py
       - src/roboagent_study/analysis/captions.py
       - src/roboagent_study/analysis/claims.py
+      - src/roboagent_study/analysis/config.py
       - src/roboagent_study/analysis/figures.py
       - src/roboagent_study/analysis/outputs.py
       - src/roboagent_study/analysis/generations.py
@@ -550,6 +564,8 @@ stages:
       - src/roboagent_study/analysis/study_figs.py
     outs:
       - build/notebooks/06_plasticity.ipynb
+      - results/notebooks/06_plasticity.ipynb:   # the executed copy kept in git (figures inline, at most 3 MB)
+          cache: false
       - results/figures/plasticity_new_task.png: {cache: false}
       - results/figures/plasticity_new_task.pdf: {cache: false}
       - results/figures/plasticity_original.png: {cache: false}
@@ -617,6 +633,7 @@ stages:
       - src/roboagent_study/analysis/__init__.py
       - src/roboagent_study/analysis/captions.py
       - src/roboagent_study/analysis/claims.py
+      - src/roboagent_study/analysis/config.py
       - src/roboagent_study/analysis/figures.py
       - src/roboagent_study/analysis/outputs.py
       - src/roboagent_study/analysis/protocol.py
@@ -628,6 +645,8 @@ stages:
       - src/roboagent_study/analysis/summary.py
     outs:
       - build/notebooks/07_report.ipynb
+      - results/notebooks/07_report.ipynb:   # the executed copy kept in git (figures inline, at most 3 MB)
+          cache: false
       - results/figures/run_times.png: {cache: false}
       - results/figures/run_times.pdf: {cache: false}
       - results/tables/claims.csv: {cache: false}
