@@ -9,7 +9,6 @@ from __future__ import annotations
 import os
 import platform
 from collections.abc import Mapping, Sequence
-from datetime import UTC, datetime
 from importlib import metadata
 from pathlib import Path
 
@@ -189,11 +188,12 @@ def render_report(tables: Mapping[str, pd.DataFrame], verdicts: Sequence[Verdict
     ``protocol``: Markdown sections on what the tasks and levels measure (``analysis.protocol``),
     placed before the claims; ``videos``: rollout GIFs, paths relative to the report; ``banner``:
     Markdown put first (``Generations.markdown``: mixed results)."""
-    generated = generated or datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
+    # No clock time unless a caller passes one: the report is a function of the result files (a
+    # re-run of the same results writes the same bytes); the machine and wall clock are in SUMMARY.
     vers = dict(package_versions or versions())
     counts = pd.Series([v.verdict for v in verdicts]).value_counts() if verdicts else pd.Series(dtype=int)
     L = ["# RoboAgent / MT-ACT in simulation: the study report", "", *([banner] if banner else []),
-         f"Generated {generated} at scale `{scale}`; " + ", ".join(f"{k} {v}" for k, v in vers.items()) + ".", "",
+         f"Generated{f' {generated}' if generated else ''} at scale `{scale}`; " + ", ".join(f"{k} {v}" for k, v in vers.items()) + ".", "",
          "Every number below is computed from the saved per-episode rows (`evaluation/<eval>/episodes.csv`); a "
          "success rate is written `rate [95% Wilson interval] (successes/episodes)`. Claims: "
          + ", ".join(f"{counts.get(v, 0)} {v}" for v in VERDICTS) + ".", "",
