@@ -58,9 +58,14 @@ def add_evaluate_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default=None, help="results folder (default results/evaluation/<run>)")
     parser.add_argument("--run-name", default=None, help="the run's label in rows (default: its folder name)")
     parser.add_argument("--params", default="params.yaml", help="params file with an `evaluation` section")
-    parser.add_argument("--no-resume", action="store_true",
-                        help="refuse to write into a folder that already holds episodes.csv")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    again = parser.add_mutually_exclusive_group()
+    again.add_argument("--no-resume", action="store_true",
+                       help="refuse to write into a folder that already holds episodes.csv")
+    again.add_argument("--continue", dest="continue_eval", action="store_true",
+                       help="what a DVC stage does: resume the rows in the folder if they are of this checkpoint, "
+                            "config and code; a folder holding rows of anything else is emptied, with a message, "
+                            "and the evaluation starts over")
+    parser.add_argument("--quiet", action="store_true", help="no progress lines")
     parser.add_argument("--embedding-cache", default=str(EMBEDDING_CACHE),
                         help="instruction embeddings computed earlier (a memo: a sentence found there skips "
                              "loading the sentence model, ~10 s; one missing is embedded and added); "
@@ -128,7 +133,8 @@ def _evaluate(args: argparse.Namespace) -> int:
     try:
         cache = None if args.embedding_cache in (None, "none") else args.embedding_cache
         result = evaluate(config, source, out, embedding_cache=cache, progress=not args.quiet,
-                          log=lambda m: print(m, file=sys.stderr))
+                          log=lambda m: print(m, file=sys.stderr),
+                          restart_changed=getattr(args, "continue_eval", False))
     except RuntimeError as err:
         print(f"roboagent-study evaluate: error: {err}", file=sys.stderr)
         return 1

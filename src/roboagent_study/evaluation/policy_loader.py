@@ -49,6 +49,8 @@ class PolicySpec:
 
     method: registered policy name or stand-in.  checkpoint: resolved file (None for stand-ins).
     device: torch device.  run: the run's label in result rows.
+    weights: ``training.checkpoint.weights_digest`` of the checkpoint (None for stand-ins): a
+        results folder resumes only rows of the same weights (a run trained again is another).
     precision: the policy's forward in rollouts, the trainer's option (``policies.precision``):
         "auto" (the default: bf16 where the device computes it natively, fp32 elsewhere),
         "fp32" or "bf16"; the policy applies it (``Policy.set_inference_precision``: MT-ACT
@@ -63,6 +65,7 @@ class PolicySpec:
     device: str = "cpu"
     run: str = ""
     precision: str = "auto"
+    weights: str | None = None
 
     @property
     def batched(self) -> bool:
@@ -103,7 +106,7 @@ def policy_spec(method: str | None, checkpoint: str | os.PathLike | None, device
         raise ValueError(f"method {method or '(from checkpoint)'} needs --checkpoint "
                          f"(stand-ins without one: {sorted(STAND_INS)})")
     path = resolve_checkpoint(checkpoint)
-    from ..training.checkpoint import load_checkpoint
+    from ..training.checkpoint import load_checkpoint, weights_digest
 
     ckpt = load_checkpoint(path, map_location="cpu")
     name = ckpt["policy_name"]
@@ -114,4 +117,4 @@ def policy_spec(method: str | None, checkpoint: str | os.PathLike | None, device
     hw = (ckpt.get("policy_config") or {}).get("image_hw")
     info = {"policy_name": name, "image_hw": tuple(hw) if hw else None}
     label = run or (Path(checkpoint).name if Path(checkpoint).is_dir() else path.parent.name or path.stem)
-    return PolicySpec(name, str(path.resolve()), device, label), info
+    return PolicySpec(name, str(path.resolve()), device, label, weights=weights_digest(ckpt)), info

@@ -11,6 +11,13 @@
       parent: appends each job's rows to episodes.csv atomically, errors to errors.csv
               ─► summary.json (DVC metrics), tables.json, timing.json ─► EvalResult
 
+Rows of a folder are of one setting: ``eval_config.json`` records the policy (its checkpoint and
+a digest of its weights), the config and a fingerprint of the evaluation's code
+(``identity``). A rerun resumes only rows of the same policy (else it refuses); with
+``restart_changed`` (the DVC stages, whose folder persists across a kill) a folder of any other
+setting is emptied, with a message, and the evaluation starts over. A progress line every few
+seconds (episodes done of the total, episodes/min, time left) goes to stderr.
+
 A *policy source* is plain data that builds the policy in the worker: ``policy_loader.PolicySpec``
 (attributes ``method``, ``run``, ``batched`` and a ``build()`` method). An episode that raises
 (the policy's actions, the simulator under them) is a *failure*: a row with success 0 and the
@@ -26,7 +33,6 @@ import json
 import multiprocessing as mp
 import os
 import queue
-import sys
 import time
 import traceback
 from collections.abc import Callable, Mapping
@@ -42,7 +48,7 @@ from .conditions import blocked_views
 from .config import EvalConfig
 from .metrics import timing_summary
 from .plan import EpisodeSpec, condition_seed, group_jobs, plan_episodes
-from .results import EpisodeLog
+from .results import EPISODES_CSV, ERRORS_CSV, EpisodeLog
 from .rollout import LangFn, make_env, run_episode, run_lockstep, zero_lang
 from .summary import write_summaries
 from .video import VideoRecorder
@@ -210,26 +216,87 @@ def _worker_main(wid: int, source, setup: _WorkerSetup, jobs: "mp.Queue", result
         results.put(("done", wid, jid, runner.run(job)))
 
 
-def _progress(total: int, enabled: bool):
-    from tqdm import tqdm
+class _Progress:
+    """Episodes done of the planned total, as ``training.progress`` lines."""
 
-    return tqdm(total=total, unit="ep", desc="evaluate", disable=not enabled, file=sys.stderr)
+    def __init__(self, label: str, total: int, done: int, enabled: bool):
+        from ..training.progress import ProgressLine
+
+        self.line = ProgressLine(label, total, "episodes", enabled=enabled, rate="min")
+        self.line.start(done)
+        self.done = done
+
+    def update(self, n: int) -> None:
+        self.done += n
+        self.line.update(self.done)
+
+    def close(self) -> None:
+        self.line.close(self.done)
+
+
+#: EvalConfig fields that change how an evaluation is carried out, never its rows.
+OPERATIONAL = frozenset({"workers", "resume"})
+#: What ``evaluate`` writes into a results folder (a restart deletes these, and ``videos/``).
+OUTPUT_FILES = (EPISODES_CSV, ERRORS_CSV, "summary.json", "tables.json", "timing.json", "eval_config.json")
+
+
+def eval_identity(config: EvalConfig) -> dict[str, Any]:
+    """The config (less ``OPERATIONAL``) and the code fingerprint the rows are a function of."""
+    from ..training.fingerprint import EVAL_CODE, code_fingerprint
+
+    return {"config": {k: v for k, v in json.loads(json.dumps(config.to_dict())).items() if k not in OPERATIONAL},
+            "code": code_fingerprint(EVAL_CODE)}
+
+
+def _restart_if_changed(out_dir: Path, record: Mapping[str, Any], identity: Mapping[str, Any],
+                        log: Callable[[str], None]) -> None:
+    """Empty ``out_dir`` of an earlier evaluation unless its rows are of ``record`` (the policy)
+    and ``identity`` (config, code): a DVC stage's persisted folder never keeps a stale half."""
+    from ..training.fingerprint import differences
+
+    path = out_dir / "eval_config.json"
+    if not (out_dir / EPISODES_CSV).is_file():
+        return
+    before = json.loads(path.read_text()) if path.is_file() else {}
+    old = {**{k: before.get(k) for k in record}, "identity": before.get("identity")}
+    new = json.loads(json.dumps({**record, "identity": dict(identity)}))
+    if old == new:
+        log(f"{out_dir}: continuing the evaluation there (same policy, config and code)")
+        return
+    what = differences(old, new) if path.is_file() else ["it has no eval_config.json"]
+    log(f"{out_dir}: holds rows of another setting (differs in {', '.join(what)}); deleting them and starting over")
+    for name in OUTPUT_FILES:
+        (out_dir / name).unlink(missing_ok=True)
+    import shutil
+
+    shutil.rmtree(out_dir / "videos", ignore_errors=True)
 
 
 def evaluate(config: EvalConfig, source, out_dir: str | os.PathLike, *,
              embeddings: Mapping[str, np.ndarray] | None | str = "auto",
              embedding_cache: str | os.PathLike | None = None, progress: bool = False,
-             log: Callable[[str], None] | None = None) -> EvalResult:
+             log: Callable[[str], None] | None = None, restart_changed: bool = False) -> EvalResult:
     """Evaluate ``source``'s policy as ``config`` says; rows go to ``out_dir/episodes.csv``.
 
     embeddings: ``{instruction: (384,)}``; ``"auto"`` embeds the instructions with
         all-MiniLM-L6-v2 (once, in this process) unless the policy is a stand-in, which gets
         zeros; None gives zeros.
+    progress: a progress line every few seconds to stderr.
+    restart_changed: rows of another setting in ``out_dir`` are deleted (with a message through
+        ``log``) rather than refused; rows of this one are resumed (``config.resume`` allowing).
     """
     log = log or (lambda msg: None)
     t_start = time.perf_counter()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    image_size = config.image_size or DEFAULT_IMAGE_HW
+    record = {"method": source.method, "run": source.run, "checkpoint": getattr(source, "checkpoint", None),
+              "weights": getattr(source, "weights", None), "image_size": list(image_size), "horizon": config.horizon}
+    identity = eval_identity(config)
+    if restart_changed:
+        _restart_if_changed(out_dir, record, identity, log)
+    for stale in (out_dir / "videos").rglob("*.tmp.*") if (out_dir / "videos").is_dir() else ():
+        stale.unlink()  # a video cut short by a kill (its episode has no row: it runs again)
     log_file = EpisodeLog(out_dir, resume=config.resume)
     plan = plan_episodes(config)
     batch = config.envs_per_worker if getattr(source, "batched", False) else 1
@@ -241,17 +308,17 @@ def evaluate(config: EvalConfig, source, out_dir: str | os.PathLike, *,
         from .stand_ins import STAND_INS
 
         embeddings = None if source.method in STAND_INS else instruction_embeddings(todo, embedding_cache)
-    setup = _WorkerSetup(config.image_size or DEFAULT_IMAGE_HW, config.cameras, config.horizon,
+    setup = _WorkerSetup(image_size, config.cameras, config.horizon,
                          config.torch_threads, str(out_dir / "videos"), config.video_scale, embeddings)
-    record = {"method": source.method, "run": source.run, "checkpoint": getattr(source, "checkpoint", None),
-              "image_size": list(setup.image_size), "horizon": config.horizon}
     _check_resume(out_dir / "eval_config.json", record, bool(log_file.rows))
-    (out_dir / "eval_config.json").write_text(json.dumps(
-        {**record, "config": config.to_dict(), "episodes_planned": len(plan)}, indent=2))
+    from .results import write_json_atomic
+
+    write_json_atomic(out_dir / "eval_config.json",
+                      {**record, "config": config.to_dict(), "episodes_planned": len(plan), "identity": identity})
     log(f"{len(plan)} episodes planned, {skipped} already in {log_file.path}, {len(todo)} to run "
         f"in {len(jobs)} jobs")
     n_workers = min(config.n_workers(), len(jobs))
-    bar = _progress(len(todo), progress)
+    bar = _Progress(f"evaluate {out_dir.name}", len(plan), skipped, progress)
     try:
         if n_workers <= 1:
             _run_serial(jobs, source, setup, log_file, bar)

@@ -86,6 +86,22 @@ def load_checkpoint(path: str | os.PathLike, map_location: str | torch.device = 
     return ckpt
 
 
+def weights_digest(ckpt: Mapping[str, Any]) -> str:
+    """The SHA-256 of what a loaded checkpoint's policy computes with: its name, config,
+    normalisation statistics and weights (not the trainer's counters or wall time, so two
+    identical trainings give the same digest)."""
+    import hashlib
+    import json
+
+    digest = hashlib.sha256(json.dumps([ckpt["policy_name"], ckpt["policy_config"], ckpt["norm_stats"]],
+                                       sort_keys=True, default=str).encode())
+    for name in sorted(ckpt["state_dict"]):
+        t = ckpt["state_dict"][name].detach().cpu().contiguous()
+        digest.update(f"{name}:{t.dtype}:{tuple(t.shape)}".encode())
+        digest.update(t.reshape(-1).view(torch.uint8).numpy().tobytes() if t.numel() else b"")
+    return digest.hexdigest()
+
+
 def policy_from_checkpoint(ckpt: Mapping[str, Any], expected_name: str | None = None) -> Policy:
     """Rebuild the policy a loaded checkpoint describes and load its weights."""
     name = ckpt["policy_name"]

@@ -84,8 +84,8 @@ def _train_summary(args: argparse.Namespace) -> int:
         from roboagent_study.training.train import config_from_params
 
         batch_size = batch_size_of(config_from_params(load_params(args.params, args.scale), args.run))
-    csv_path, json_path = write_run_results(args.run, args.metrics, args.out, batch_size)
-    print(f"{args.run}: {csv_path}, {json_path}")
+    csv_path, json_path, record_path = write_run_results(args.run, args.metrics, args.out, batch_size, record)
+    print(f"{args.run}: {csv_path}, {json_path}, {record_path}")
     return 0
 
 
@@ -93,9 +93,11 @@ def add_summary_command(subparsers) -> None:
     parser = subparsers.add_parser(
         "train-summary",
         help="a run's training curve (with samples seen) and final metrics for results/training",
-        description="Write <out>/<RUN>_metrics.csv (the run's metrics.csv with a samples_seen column) and "
+        description="Write <out>/<RUN>_metrics.csv (the run's metrics.csv with a samples_seen column), "
         "<out>/<RUN>_summary.json (final validation loss, samples seen, steps, wall seconds: the run's "
-        "DVC metrics). The batch size comes from run_config.json beside --metrics, else from params.yaml.",
+        "DVC metrics) and <out>/<RUN>_run.json (the machine, threads and precision, samples / frame-epochs / "
+        "trajectory-epochs, the snapshots). The batch size comes from run_config.json beside --metrics, else "
+        "from params.yaml.",
     )
     parser.add_argument("run", metavar="RUN", help="the run's name (a run of params.yaml for the batch size)")
     parser.add_argument("--metrics", required=True, help="the run's training log (runs/<RUN>/metrics.csv)")

@@ -60,12 +60,15 @@ def run_training(
     run_dir: str | os.PathLike,
     resume: bool = False,
     bundle=None,
+    identity: Mapping[str, Any] | None = None,
 ):
     """Validate the config, build data, policy and trainer, train; returns a ``TrainResult``.
 
     Every option is checked before any data is read or any step is taken. ``bundle`` (a
     ``training.datasets.DataBundle``, Python callers only) reuses datasets already built for
-    this config's data section, e.g. across the runs of a grid search (``training.search``)."""
+    this config's data section, e.g. across the runs of a grid search (``training.search``).
+    ``identity`` (``run_identity``) is recorded in ``run_config.json``, before the first step,
+    beside the machine, the threads and the precision the run uses."""
     from roboagent_study.policies.registry import make_config, make_policy
     from roboagent_study.training.datasets import build_datasets
     from roboagent_study.training.trainer import Trainer, TrainerConfig, seed_everything
@@ -91,12 +94,24 @@ def run_training(
         policy.load_state_dict(init["state_dict"])
     trainer = Trainer(policy, bundle.train, bundle.val, trainer_config, run_dir, resume=resume)
     if trainer.dist.main:
+        from roboagent_study.machine import machine_info
+
         record = {"config": dict(config), "batch_size": trainer_config.batch_size,
                   "data_dir": None if data_dir is None else str(data_dir),
                   "task_names": bundle.task_names, "n_train": len(bundle.train),
-                  "n_val": 0 if bundle.val is None else len(bundle.val)}
-        (Path(run_dir) / RUN_CONFIG).write_text(json.dumps(record, indent=2, default=str))
+                  "n_train_trajectories": trainer.n_trajectories, "total_samples": trainer.total_samples,
+                  "n_val": 0 if bundle.val is None else len(bundle.val),
+                  "num_threads": trainer.num_threads, "precision": trainer.precision,
+                  "world_size": trainer.dist.world_size, "machine": machine_info(),
+                  "identity": None if identity is None else dict(identity)}
+        _write_json(Path(run_dir) / RUN_CONFIG, record)
     return trainer.fit()
+
+
+def _write_json(path: Path, obj: Any) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(obj, indent=2, default=str))
+    os.replace(tmp, path)
 
 
 def _load_init(config: Mapping[str, Any], name: str, policy_config) -> dict | None:
@@ -159,9 +174,11 @@ def config_from_params(params: Mapping[str, Any], run: str) -> dict[str, Any]:
     return out
 
 
-#: How a budget of params.yaml's ``budgets`` is measured: training samples seen, epochs (the
-#: paper's equal 2,000 epochs; equal samples on the same data) or wall-clock minutes here.
-BUDGET_MEASURES = ("samples", "epochs", "minutes")
+#: How a budget of params.yaml's ``budgets`` is measured: training samples seen, frame-epochs
+#: (passes over every logged timestep), trajectory-epochs (samples / training trajectories: the
+#: release's epoch, one random timestep per trajectory; the paper's equal 2,000 epochs) or
+#: wall-clock minutes here.
+BUDGET_MEASURES = ("samples", "epochs", "trajectory_epochs", "minutes")
 #: Where a run's further training seeds go, inside its own folder: ``runs/<run>/seed<k>``.
 SEED_DIR = "seed{seed}"
 
@@ -210,26 +227,51 @@ def budget_of(name: str, budgets: Mapping[str, Any] | None) -> tuple[str, float]
     return measure, float(value)
 
 
+def _stopping(trainer: dict[str, Any], measure: str, value: float) -> dict[str, Any]:
+    """``trainer`` stopping at ``value`` of ``measure`` (and by nothing else)."""
+    out = {**trainer, "max_steps": None, "time_budget_min": None, "max_trajectory_epochs": None}
+    if measure == "samples":
+        out["max_steps"] = max(1, math.ceil(value / int(out.get("batch_size", 1))))
+    elif measure == "epochs":
+        out["epochs"] = max(1, math.ceil(value))
+    elif measure == "trajectory_epochs":
+        # trajectories <= frames: `value` frame-epochs never end the run first
+        out["max_trajectory_epochs"], out["epochs"] = value, max(1, math.ceil(value))
+    else:
+        out["time_budget_min"] = value
+    return out
+
+
 def apply_budget(trainer: dict[str, Any], run: str, spec: Mapping[str, Any],
                  budgets: Mapping[str, Any] | None) -> dict[str, Any]:
     """The trainer section of a run with a ``budget``: the one budget of its comparison group
     replaces the stopping rules, so the group's runs cannot differ in it (a run that also sets
-    ``max_steps`` or ``time_budget_min`` is an error). ``samples`` become ``max_steps`` at the
-    run's batch size, ``epochs`` the trainer's ``epochs``, both with no time limit; ``minutes``
-    become ``time_budget_min``."""
-    own = sorted(set(spec.get("trainer") or {}) & {"max_steps", "time_budget_min"})
+    ``max_steps``, ``max_trajectory_epochs``, ``time_budget_min`` or ``budget_snapshot`` is an
+    error). ``samples`` become ``max_steps`` at the run's batch size, ``epochs`` the trainer's
+    ``epochs``, ``trajectory_epochs`` its ``max_trajectory_epochs``, all with no time limit;
+    ``minutes`` become ``time_budget_min``.
+
+    A run with ``train_to: {measure: value}`` (one measure, as in ``budgets``) trains on past
+    its group's budget, to that length, and keeps ``budget.pt``, its weights at the group's
+    budget (the trainer's ``budget_snapshot``): the group's equal-budget comparisons evaluate
+    those (``checkpoint: budget.pt``), a training-time sweep the later snapshots of the same run."""
+    own = sorted(set(spec.get("trainer") or {}) & {"max_steps", "max_trajectory_epochs", "time_budget_min",
+                                                    "budget_snapshot"})
     if own:
         raise ValueError(f"run {run!r} has budget {spec['budget']!r} and sets trainer {own} too; the budget "
-                         "decides when the group's runs stop (change budgets.<name> instead)")
+                         "decides when the group's runs stop (change budgets.<name> instead, or train_to)")
     measure, value = budget_of(str(spec["budget"]), budgets)
-    out = dict(trainer)
-    if measure == "samples":
-        out["max_steps"] = max(1, math.ceil(value / int(out.get("batch_size", 1))))
-        out["time_budget_min"] = None
-    elif measure == "epochs":
-        out["epochs"], out["max_steps"], out["time_budget_min"] = max(1, math.ceil(value)), None, None
-    else:
-        out["max_steps"], out["time_budget_min"] = None, value
+    if spec.get("train_to") is None:
+        return _stopping(dict(trainer), measure, value)
+    try:
+        to_measure, to_value = budget_of("train_to", {"train_to": spec["train_to"]})
+    except ValueError as err:
+        raise ValueError(f"runs.{run}.train_to: {err}".replace("budgets.train_to ", "")) from None
+    if to_measure == measure and to_value < value:
+        raise ValueError(f"runs.{run}.train_to ({to_measure}: {to_value:g}) ends before its budget "
+                         f"{spec['budget']!r} ({measure}: {value:g}); train_to trains past the budget")
+    out = _stopping(dict(trainer), to_measure, to_value)
+    out["budget_snapshot"] = {measure: value}
     return out
 
 
@@ -243,7 +285,12 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
                         help="dataset folder(s) read as one dataset (default: the data section's `dirs`; "
                              "not needed for data kind 'synthetic')")
     parser.add_argument("--run-dir", required=True, help="output folder: checkpoints, metrics.csv")
-    parser.add_argument("--resume", action="store_true", help="continue the run in --run-dir from last.pt")
+    again = parser.add_mutually_exclusive_group()
+    again.add_argument("--resume", action="store_true", help="continue the run in --run-dir from last.pt")
+    again.add_argument("--continue", dest="continue_run", action="store_true",
+                       help="what a DVC stage does: continue the run in --run-dir where it stopped if it is a run "
+                            "of this config, code and data (a finished one is not trained again); a run folder "
+                            "holding anything else is emptied, with a message, and the run starts over")
 
 
 def _init_distributed(config: Mapping[str, Any]) -> bool:
@@ -283,8 +330,17 @@ def run_from_args(args: argparse.Namespace) -> int:
     distributed = _init_distributed(config)
     try:
         data = args.data[0] if args.data and len(args.data) == 1 else args.data
-        results = [(seed, run_training(c, data, d, resume=args.resume))
-                   for seed, c, d in seed_configs(config, seeds, args.run_dir)]
+        results = []
+        if getattr(args, "continue_run", False):
+            _drop_other_seeds(Path(args.run_dir), seeds)
+        for seed, c, d in seed_configs(config, seeds, args.run_dir):
+            if not getattr(args, "continue_run", False):
+                results.append((seed, run_training(c, data, d, resume=args.resume)))
+                continue
+            identity = run_identity(c, data)
+            resume = prepare_run_dir(d, identity)
+            done = finished_result(d) if resume else None
+            results.append((seed, done or run_training(c, data, d, resume=resume, identity=identity)))
     finally:
         if distributed:
             import torch.distributed as dist
@@ -293,9 +349,91 @@ def run_from_args(args: argparse.Namespace) -> int:
     if int(os.environ.get("RANK", "0")) == 0:
         for seed, result in results:
             best = "none" if result.best_metric is None else f"{result.best_metric:.5f}"
-            print(f"seed {seed}: trained {result.global_step} steps ({result.stop_reason}); best {best}; "
-                  f"last checkpoint {result.last_checkpoint}")
+            print(f"seed {seed}: trained {result.global_step} steps ({result.stop_reason}) on {result.num_threads} "
+                  f"threads in {result.precision}; best {best}; last checkpoint {result.last_checkpoint}")
     return 0
+
+
+# --- a DVC stage's run folder (persist: true) ---------------------------------------------------
+def run_identity(config: Mapping[str, Any], data_dir=None) -> dict[str, Any]:
+    """What a run's weights are a function of (``training.fingerprint``): its config less the
+    trainer's operational options, the training code, the data files and the checkpoint it
+    starts from."""
+    from roboagent_study.training.checkpoint import resolve_checkpoint
+    from roboagent_study.training.fingerprint import code_fingerprint, file_sha256, files_fingerprint
+    from roboagent_study.training.trainer import OPERATIONAL
+
+    config = json.loads(json.dumps(dict(config), default=str))  # plain containers, as recorded
+    config["trainer"] = {k: v for k, v in dict(config.get("trainer") or {}).items() if k not in OPERATIONAL}
+    data = dict(config.get("data") or {})
+    if data.get("kind", "roboset") == "roboset":
+        dirs = data_dir if data_dir is not None else data.get("dirs") or []
+        dirs = [dirs] if isinstance(dirs, (str, os.PathLike)) else list(dirs)
+        data_fp = files_fingerprint(dirs)
+    else:
+        data_fp = None  # generated from the config alone
+    init = (config.get("policy") or {}).get("init_from")
+    return {"config": config, "code": code_fingerprint(), "data": data_fp,
+            "init_from": None if init is None else file_sha256(resolve_checkpoint(init))}
+
+
+def prepare_run_dir(run_dir: str | os.PathLike, identity: Mapping[str, Any]) -> bool:
+    """Whether the run in ``run_dir`` continues (its ``run_config.json`` records ``identity``);
+    otherwise its files are deleted, with a message naming what differs, for a fresh start
+    (its sub-folders, further seeds' runs, stay)."""
+    run_dir = Path(run_dir)
+    if not (run_dir / LAST_CHECKPOINT).is_file():
+        return False
+    record = run_dir / RUN_CONFIG
+    before = json.loads(record.read_text()).get("identity") if record.is_file() else None
+    identity = json.loads(json.dumps(dict(identity), default=str))  # as recorded
+    if before == identity:
+        print(f"{run_dir}: continuing the run there (same config, code and data)", file=sys.stderr)
+        return True
+    from roboagent_study.training.fingerprint import differences
+
+    what = "it records no identity" if before is None else "it differs in " + ", ".join(differences(before, identity))
+    print(f"{run_dir}: holds a run of another setting ({what}); deleting it and starting over", file=sys.stderr)
+    for f in run_dir.iterdir():
+        if f.is_file() or f.is_symlink():
+            f.unlink()
+    return False
+
+
+def finished_result(run_dir: str | os.PathLike):
+    """The ``TrainResult`` of a finished run in ``run_dir`` (None if it is not finished)."""
+    from roboagent_study.training.checkpoint import load_checkpoint
+    from roboagent_study.training.trainer import BEST, TrainResult
+
+    run_dir = Path(run_dir)
+    ts = load_checkpoint(run_dir / LAST_CHECKPOINT)["trainer_state"] or {}
+    if not ts.get("finished"):
+        return None
+    print(f"{run_dir}: finished earlier with this config, code and data; not trained again", file=sys.stderr)
+    best = run_dir / BEST
+    return TrainResult(run_dir=run_dir, last_checkpoint=run_dir / LAST_CHECKPOINT,
+                       best_checkpoint=best if best.exists() else None, global_step=ts["global_step"],
+                       epoch=ts["epoch"], best_metric=ts["best_metric"], stop_reason="finished earlier",
+                       wall_s=ts["wall_s"], precision=ts.get("precision", "fp32"),
+                       num_threads=ts.get("num_threads", 0))
+
+
+def _drop_other_seeds(run_dir: Path, seeds: Sequence[int]) -> None:
+    """Delete the seed folders of ``run_dir`` that are not among ``seeds`` (a run's seed list changed)."""
+    keep = {SEED_DIR.format(seed=s) for s in seeds[1:]}
+    if not run_dir.is_dir():
+        return
+    import re
+    import shutil
+
+    for d in sorted(run_dir.iterdir()):
+        if d.is_dir() and re.fullmatch(SEED_DIR.format(seed=r"\d+"), d.name) and d.name not in keep:
+            print(f"{d}: a seed the run no longer has; deleting it", file=sys.stderr)
+            shutil.rmtree(d)
+
+
+#: The trainer's resumable checkpoint (``trainer.LAST``; named here so that no torch is imported).
+LAST_CHECKPOINT = "last.pt"
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -2,11 +2,19 @@
 
 AdamW (optionally a separate backbone learning rate), gradient clipping, a constant or
 warmup + cosine learning-rate schedule, a validation loss every ``eval_every_epochs`` epochs,
-``best.pt`` (lowest validation loss) and ``last.pt`` checkpoints, ``metrics.csv`` and a tqdm
-bar. Seeded and deterministic on the CPU: ``resume=True`` continues an interrupted run to the
-same weights an uninterrupted run reaches, also from the middle of an epoch. (With
+``best.pt`` (lowest validation loss) and ``last.pt`` checkpoints (also every
+``checkpoint_every_min`` minutes), snapshots of the weights at given samples or minutes,
+``metrics.csv`` and a progress line every few seconds (``training.progress``; the same lines in
+``train.log``). Seeded and deterministic on the CPU: ``resume=True`` continues an interrupted
+run to the same weights an uninterrupted run reaches, also from the middle of an epoch. (With
 ``num_workers > 0`` and a dataset that draws random numbers, e.g. augmentation, a mid-epoch
 resume restarts the workers' random streams, so it is exact only at epoch boundaries.)
+
+Three measures of how much a run trained, each in ``metrics.csv``: ``samples`` (training
+samples seen), ``epochs_seen`` (frame-epochs: samples / the training set's samples, one per
+logged timestep) and ``trajectory_epochs`` (samples / the training set's trajectories: the
+release's epoch, whose dataset is indexed by trajectory with one random timestep each; the
+paper's 2,000 epochs are these).
 
 Data parallel: run the entry point under ``torchrun --nproc_per_node N``; the trainer notices
 the initialised process group, wraps the policy in ``DistributedDataParallel`` (gloo on the CPU)
@@ -18,6 +26,7 @@ from __future__ import annotations
 
 import csv
 import itertools
+import json
 import math
 import os
 import random
@@ -31,7 +40,6 @@ import numpy as np
 import torch
 import torch.distributed as dist
 from torch.utils.data import DataLoader, Dataset, DistributedSampler, Sampler, Subset, default_collate
-from tqdm.auto import tqdm
 
 from roboagent_study.policies.base import QPOS, Policy, config_from_dict, config_to_dict
 from roboagent_study.policies.precision import PRECISIONS, autocast, resolve_precision
@@ -41,9 +49,15 @@ from roboagent_study.training.checkpoint import (
     restore_rng_state,
     save_checkpoint,
 )
+from roboagent_study.training.progress import DEFAULT_EVERY_S, ProgressLine
 
 LR_SCHEDULES = ("constant", "cosine")
 LAST, BEST = "last.pt", "best.pt"
+#: The weights at the run's comparison group's budget, for a run that trains on past it
+#: (``budget_snapshot``): what the group's equal-budget comparisons evaluate.
+BUDGET = "budget.pt"
+#: How a ``budget_snapshot`` is measured (``training.train.BUDGET_MEASURES``).
+SNAPSHOT_MEASURES = ("samples", "epochs", "trajectory_epochs", "minutes")
 
 
 def snapshot_name(minutes: float) -> str:
@@ -51,24 +65,44 @@ def snapshot_name(minutes: float) -> str:
     return f"snapshot_{minutes:g}min.pt"
 
 
+def samples_snapshot_name(samples: int) -> str:
+    """File name of the weights kept once ``samples`` training samples were seen:
+    ``snapshot_20000samples.pt``."""
+    return f"snapshot_{int(samples)}samples.pt"
+
+
 METRICS = "metrics.csv"
 METRIC_COLUMNS = ("epoch", "step", "train_loss", "val_loss", "lr", "samples_per_s", "wall_s", "grad_norm",
-                  "samples", "epochs_seen")
+                  "samples", "epochs_seen", "trajectory_epochs")
+#: Every snapshot a run kept (``snapshot_*.pt``, ``budget.pt``): where it was taken (samples, step,
+#: epochs, wall seconds), read by ``train-summary`` without loading a checkpoint.
+SNAPSHOTS = "snapshots.json"
+#: The progress lines of the run (``training.progress``), appended across resumed segments.
+TRAIN_LOG = "train.log"
 
-#: Trainer options that may differ when resuming; every other one must match the checkpoint.
+#: Trainer options that may differ when resuming; every other one must match the checkpoint. The
+#: budget (epochs, max_steps, max_trajectory_epochs, time_budget_min) may change only under a
+#: constant learning rate: a cosine follows the run's length (``Trainer._resume``).
 RESUMABLE_CHANGES = frozenset({
-    "epochs", "max_steps", "time_budget_min", "checkpoint_every_steps", "snapshot_minutes", "log_every_steps",
-    "eval_every_epochs", "num_workers", "device", "num_threads", "progress",
+    "epochs", "max_steps", "max_trajectory_epochs", "time_budget_min", "checkpoint_every_steps",
+    "checkpoint_every_min", "snapshot_minutes", "snapshot_samples", "budget_snapshot", "log_every_steps",
+    "eval_every_epochs", "num_workers", "device", "num_threads", "progress", "progress_every_s",
 })
+#: Options that change how a run is carried out, never what it computes.
+OPERATIONAL = frozenset({"checkpoint_every_steps", "checkpoint_every_min", "num_workers", "device", "num_threads",
+                         "progress", "progress_every_s"})
 
 
 @dataclass
 class TrainerConfig:
     """How to train (shared by every policy).
 
-    epochs: passes over the training set (paper: 2000).
+    epochs: passes over the training set, every logged timestep once (frame-epochs).
     max_steps: stop after this many optimizer steps (None: epochs decide); whichever comes
         first ends the run.
+    max_trajectory_epochs: stop once the samples seen reach this many times the training set's
+        trajectories (the release's epoch: one sample per trajectory; paper: 2000). None: no
+        such limit.
     batch_size: global batch size, split across DDP processes (paper table: 8; release: 64).
     val_batch_size: batch size of the validation pass (None: batch_size).
     val_max_samples: validate on at most this many samples, evenly spaced over the validation
@@ -89,13 +123,27 @@ class TrainerConfig:
     time_budget_min: stop cleanly (validate, save) once the run's wall time, resumed segments
         included, passes this many minutes (None: no budget).
     checkpoint_every_steps: also write ``last.pt`` every this many steps (None: at epoch ends).
+    checkpoint_every_min: also write ``last.pt`` every this many minutes of wall time, so a
+        killed run loses at most that much (None: no time-based checkpoints; a short run's
+        epoch can be longer than the whole run).
     snapshot_minutes: wall-clock minutes at which the weights are also kept as
-        ``snapshot_<m>min.pt`` (success against training time, from one run).
+        ``snapshot_<m>min.pt`` (success against training time, from one run). One past the
+        run's time budget is refused at start.
+    snapshot_samples: training samples seen at which the weights are also kept as
+        ``snapshot_<n>samples.pt`` (success against training, by a measure that does not
+        depend on the machine). One past the run's total samples is refused at start.
+    budget_snapshot: ``{measure: value}`` (one of ``SNAPSHOT_MEASURES``: samples, epochs,
+        trajectory_epochs, minutes), the budget of the run's comparison group when the run trains
+        on past it: the weights there are kept as ``budget.pt``, the ones the group's
+        equal-budget comparisons evaluate (None: no such snapshot).
     log_every_steps: write a training row to metrics.csv every this many steps.
     device: "auto" (CUDA when available), "cpu" or "cuda".
-    num_threads: torch intra-op threads (None: leave torch's choice).
+    num_threads: torch intra-op threads (None: every core this process may run on). The run
+        records the number it used (``TrainResult.num_threads``, the checkpoints' trainer state).
     deterministic: ``torch.use_deterministic_algorithms(True, warn_only=True)`` during fit.
-    progress: show the tqdm bar (rank 0 only).
+    progress: print a progress line (samples seen of the run's total, loss, samples/s, time
+        left) every ``progress_every_s`` seconds to stderr and ``train.log`` (rank 0 only).
+    progress_every_s: seconds between two progress lines.
     precision: "fp32", "bf16" (autocast of the forward pass; weights, gradients and AdamW stay
         fp32) or "auto" (bf16 where the device has it natively, else fp32;
         ``policies.precision``). The run records what it used: ``precision`` in every
@@ -107,6 +155,7 @@ class TrainerConfig:
 
     epochs: int = 2000
     max_steps: int | None = None
+    max_trajectory_epochs: float | None = None
     batch_size: int = 8
     val_batch_size: int | None = None
     val_max_samples: int | None = None
@@ -122,12 +171,16 @@ class TrainerConfig:
     eval_every_epochs: int = 1
     time_budget_min: float | None = None
     checkpoint_every_steps: int | None = None
+    checkpoint_every_min: float | None = 2.0
     snapshot_minutes: tuple[float, ...] = ()
+    snapshot_samples: tuple[int, ...] = ()
+    budget_snapshot: Mapping[str, float] | None = None
     log_every_steps: int = 10
     device: str = "auto"
     num_threads: int | None = None
     deterministic: bool = True
     progress: bool = True
+    progress_every_s: float = DEFAULT_EVERY_S
     precision: str = "fp32"
     channels_last: bool = False
 
@@ -138,6 +191,24 @@ class TrainerConfig:
         self.snapshot_minutes = tuple(sorted(float(m) for m in (self.snapshot_minutes or ())))
         need(all(m > 0 for m in self.snapshot_minutes),
              f"snapshot_minutes must be > 0, got {list(self.snapshot_minutes)}")
+        samples = list(self.snapshot_samples or ())
+        need(all(isinstance(n, int) and not isinstance(n, bool) and n >= 1 for n in samples),
+             f"snapshot_samples must be whole numbers of samples >= 1, got {samples}")
+        self.snapshot_samples = tuple(sorted(int(n) for n in samples))
+        if self.budget_snapshot is not None:
+            spec = self.budget_snapshot
+            need(isinstance(spec, Mapping) and len(spec) == 1 and next(iter(spec)) in SNAPSHOT_MEASURES,
+                 f"budget_snapshot must be one {{measure: value}} with a measure of {list(SNAPSHOT_MEASURES)}, "
+                 f"got {spec!r}")
+            (measure, value), = spec.items()
+            need(not isinstance(value, bool) and isinstance(value, (int, float)) and value > 0,
+                 f"budget_snapshot.{measure} must be a positive number, got {value!r}")
+            self.budget_snapshot = {str(measure): float(value)}
+        need(self.max_trajectory_epochs is None or self.max_trajectory_epochs > 0,
+             f"max_trajectory_epochs must be > 0 or null, got {self.max_trajectory_epochs}")
+        need(self.checkpoint_every_min is None or self.checkpoint_every_min > 0,
+             f"checkpoint_every_min must be > 0 or null, got {self.checkpoint_every_min}")
+        need(self.progress_every_s > 0, f"progress_every_s must be > 0, got {self.progress_every_s}")
 
         need(self.epochs >= 1, f"epochs must be >= 1, got {self.epochs}")
         need(self.max_steps is None or self.max_steps >= 1, f"max_steps must be >= 1 or null, got {self.max_steps}")
@@ -178,9 +249,26 @@ class TrainResult:
     global_step: int
     epoch: int
     best_metric: float | None
-    stop_reason: str  # "epochs" | "max_steps" | "time_budget"
+    stop_reason: str  # "epochs" | "max_steps" | "trajectory_epochs" | "time_budget"
     wall_s: float
     precision: str = "fp32"  # what the forward passes ran in ("fp32" / "bf16")
+    samples: int = 0  # training samples seen
+    num_threads: int = 0  # torch intra-op threads it ran with
+
+
+def trajectory_count(dataset: Dataset) -> int:
+    """The trajectories of a training set: its ``episode_lengths`` (the RoboSet dataset's
+    trials, augmented copies included), else one per sample (a dataset without episodes)."""
+    lengths = getattr(dataset, "episode_lengths", None)
+    return len(lengths) if lengths is not None else len(dataset)
+
+
+def all_cores() -> int:
+    """The cores this process may run on (its CPU affinity; ``os.cpu_count()`` without one)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # no affinity on this platform
+        return os.cpu_count() or 1
 
 
 def seed_everything(seed: int) -> None:
@@ -294,8 +382,8 @@ class Trainer:
             torch.cuda.set_device(self.device)
         else:
             self.device = torch.device("cpu")
-        if cfg.num_threads is not None:
-            torch.set_num_threads(cfg.num_threads)
+        torch.set_num_threads(cfg.num_threads if cfg.num_threads is not None else all_cores())
+        self.num_threads = torch.get_num_threads()
         policy.to(self.device)
         if cfg.channels_last:
             policy.to(memory_format=torch.channels_last)
@@ -306,9 +394,16 @@ class Trainer:
             shuffle=True, seed=cfg.seed, drop_last=False,
         )
         self.steps_per_epoch = math.ceil(len(self.sampler) / self.rank_batch)
+        self.samples_per_epoch = len(self.sampler) * self.dist.world_size
+        self.n_train, self.n_trajectories = len(train_dataset), trajectory_count(train_dataset)
         self.total_steps = cfg.epochs * self.steps_per_epoch
         if cfg.max_steps is not None:
             self.total_steps = min(self.total_steps, cfg.max_steps)
+        if cfg.max_trajectory_epochs is not None:
+            self.total_steps = min(self.total_steps,
+                                   self._steps_for(math.ceil(cfg.max_trajectory_epochs * self.n_trajectories)))
+        self.total_samples = self.samples_at(self.total_steps)
+        self._check_snapshots()
 
         backbone = {id(p) for p in policy.backbone_parameters()}
         rest = [p for p in policy.parameters() if id(p) not in backbone and p.requires_grad]
@@ -339,6 +434,7 @@ class Trainer:
         # Each process its own noise stream, independent of how much RNG building the model used.
         seed_everything(cfg.seed + self.dist.rank)
 
+        self.snapshots: dict[str, dict[str, Any]] = {}
         last = self.run_dir / LAST
         if resume and last.exists():
             self._resume(last)
@@ -346,13 +442,69 @@ class Trainer:
             raise ValueError(f"{self.run_dir} already holds a run ({LAST}); resume it or use another run folder")
         elif self.dist.main:
             self.run_dir.mkdir(parents=True, exist_ok=True)
-            (self.run_dir / METRICS).unlink(missing_ok=True)
+            for name in (METRICS, SNAPSHOTS, TRAIN_LOG, BUDGET):  # a fresh run: nothing of an earlier one
+                (self.run_dir / name).unlink(missing_ok=True)
+            for old in self.run_dir.glob("snapshot_*.pt"):
+                old.unlink()
         self._budget_clock = self.wall_s
+        self._checkpoint_wall = self.wall_s  # wall seconds of the last time-based last.pt
         if not (resume and last.exists()):
             # Data-fitted state (BeT's action clusters) on a fresh run; a resumed run has it in
             # its checkpoint. Every rank fits on the whole training set with the policy's own
             # seed, so all ranks agree without communicating.
             policy.prepare_for_training(train_dataset)
+
+    # --- how far a run is -------------------------------------------------------------------
+    def samples_at(self, step: int) -> int:
+        """Training samples seen after ``step`` optimizer steps: whole epochs plus the batches
+        of the current one (an epoch's last batch may be short)."""
+        epochs, rest = divmod(step, self.steps_per_epoch)
+        return epochs * self.samples_per_epoch + min(self.samples_per_epoch, rest * self.cfg.batch_size)
+
+    def _steps_for(self, samples: int) -> int:
+        """The fewest optimizer steps after which ``samples`` training samples were seen."""
+        epochs, rest = divmod(max(1, samples), self.samples_per_epoch)
+        return epochs * self.steps_per_epoch + math.ceil(rest / self.cfg.batch_size)
+
+    @property
+    def samples_seen(self) -> int:
+        return self.epoch * self.samples_per_epoch + min(self.samples_per_epoch,
+                                                         self.step_in_epoch * self.cfg.batch_size)
+
+    def _budget_due(self) -> tuple[str, float] | None:
+        """``budget_snapshot`` as ("samples", n) or ("minutes", m): epochs are samples here."""
+        if self.cfg.budget_snapshot is None:
+            return None
+        (measure, value), = self.cfg.budget_snapshot.items()
+        if measure == "minutes":
+            return "minutes", value
+        per = {"samples": 1, "epochs": self.n_train, "trajectory_epochs": self.n_trajectories}[measure]
+        return "samples", float(math.ceil(value * per))
+
+    def _check_snapshots(self) -> None:
+        """Refuse, before any step, a snapshot the run can never reach: samples past its total
+        samples, minutes past its time budget (without a time budget the minutes cannot be
+        checked; ``fit`` says which snapshot never came)."""
+        cfg = self.cfg
+        budget_min = cfg.time_budget_min
+        total = f"the run trains {self.total_samples:,} samples ({self.total_steps:,} steps of {cfg.batch_size})"
+        late = [n for n in cfg.snapshot_samples if n > self.total_samples]
+        if late:
+            raise ValueError(f"snapshot_samples {late} fall after the run's end: {total}")
+        if budget_min is not None:
+            late_min = [m for m in cfg.snapshot_minutes if m > budget_min]
+            if late_min:
+                raise ValueError(f"snapshot_minutes {late_min} fall after the run's end: its time budget is "
+                                 f"{budget_min:g} min")
+        due = self._budget_due()
+        if due is not None:
+            kind, value = due
+            if kind == "samples" and value > self.total_samples:
+                raise ValueError(f"budget_snapshot {cfg.budget_snapshot} ({value:,.0f} samples) falls after the "
+                                 f"run's end: {total}")
+            if kind == "minutes" and budget_min is not None and value > budget_min:
+                raise ValueError(f"budget_snapshot {cfg.budget_snapshot} falls after the run's end: its time "
+                                 f"budget is {budget_min:g} min")
 
     # ----------------------------------------------------------------------------------------
     def _check_data(self, dataset: Dataset, what: str) -> None:
@@ -387,12 +539,27 @@ class Trainer:
                              f"means {self.precision} here; set trainer.precision to {ts.get('precision', 'fp32')!r} to resume")
         if ts["world_size"] != self.dist.world_size:
             raise ValueError(f"{path} was written by {ts['world_size']} processes, resuming with {self.dist.world_size}")
+        before = (ts.get("n_train"), ts.get("n_trajectories"))
+        if before[0] is not None and before != (self.n_train, self.n_trajectories):
+            raise ValueError(f"{path} was trained on {before[0]} samples of {before[1]} trajectories; the training set "
+                             f"now has {self.n_train} of {self.n_trajectories} (did the data change?)")
+        if self.cfg.lr_schedule == "cosine":  # the schedule follows the run's length: it must not change
+            length = {"total_steps": self.total_steps, "time_budget_min": self.cfg.time_budget_min}
+            old_length = {"total_steps": ts.get("total_steps", self.total_steps),
+                          "time_budget_min": old.get("time_budget_min")}
+            if length != old_length:
+                raise ValueError(f"cannot resume {path} with another budget ({old_length} -> {length}): its cosine "
+                                 "learning rate follows the run's length, so the resumed run would not be the run "
+                                 "a fresh start trains; use another run folder")
         self.policy.load_state_dict(ckpt["state_dict"])
         self.optimizer.load_state_dict(ts["optimizer"])
         self.scheduler.load_state_dict(ts["scheduler"])
         self.epoch, self.step_in_epoch = ts["epoch"], ts["step_in_epoch"]
         self.global_step, self.best_metric, self.wall_s = ts["global_step"], ts["best_metric"], ts["wall_s"]
         restore_rng_state(ts["rng"][self.dist.rank])
+        snaps = self.run_dir / SNAPSHOTS
+        if snaps.is_file():  # the snapshots kept before the interruption (files written after last.pt stay)
+            self.snapshots = {k: v for k, v in json.loads(snaps.read_text()).items() if (self.run_dir / k).is_file()}
         if self.dist.main:
             self._truncate_metrics(self.global_step)
 
@@ -416,6 +583,10 @@ class Trainer:
             "rng": all_rng,
             "trainer_config": config_to_dict(self.cfg),
             "precision": self.precision,
+            "num_threads": self.num_threads,
+            "total_steps": self.total_steps,
+            "n_train": self.n_train,
+            "n_trajectories": self.n_trajectories,
         }
 
     def _save(self, name: str, finished: bool = False) -> Path:
@@ -425,7 +596,7 @@ class Trainer:
             state = self._trainer_state(finished)  # collective under DDP: every rank calls it
         else:
             state = {"epoch": self.epoch, "global_step": self.global_step, "best_metric": self.best_metric,
-                     "wall_s": self.wall_s, "precision": self.precision}
+                     "wall_s": self.wall_s, "precision": self.precision, "samples": self.samples_seen}
         path = self.run_dir / name
         if self.dist.main:
             save_checkpoint(path, self.policy, state)
@@ -433,17 +604,35 @@ class Trainer:
             dist.barrier()
         return path
 
+    def _agree(self, flag: bool) -> bool:
+        """Rank 0's ``flag`` on every rank (a decision by its clock, taken together)."""
+        if self.dist.world_size == 1:
+            return flag
+        t = torch.tensor([int(flag)], dtype=torch.int64)
+        dist.broadcast(t, src=0)
+        return bool(t.item())
+
     def _snapshots(self) -> None:
-        """Keep the weights as ``snapshot_<m>min.pt`` once the wall time passes each ``m``."""
-        for m in self.cfg.snapshot_minutes:
-            name = snapshot_name(m)
-            due = self.wall_s >= m * 60.0 and not (self.run_dir / name).exists()
-            if self.dist.world_size > 1:  # every rank saves together: rank 0's clock decides
-                t = torch.tensor([int(due)], dtype=torch.int64)
-                dist.broadcast(t, src=0)
-                due = bool(t.item())
-            if due:
+        """Keep the weights as ``snapshot_<m>min.pt`` once the wall time passes each ``m``, as
+        ``snapshot_<n>samples.pt`` once the samples seen pass each ``n``, and as ``budget.pt``
+        at the ``budget_snapshot``; each one's place goes to ``snapshots.json``."""
+        seen = self.samples_seen
+        due = [(snapshot_name(m), self.wall_s >= m * 60.0) for m in self.cfg.snapshot_minutes]
+        due += [(samples_snapshot_name(n), seen >= n) for n in self.cfg.snapshot_samples]
+        if (budget := self._budget_due()) is not None:
+            kind, value = budget
+            due.append((BUDGET, (self.wall_s >= value * 60.0) if kind == "minutes" else seen >= value))
+        for name, now in due:
+            if name not in self.snapshots and self._agree(now):
                 self._save(name)
+                self.snapshots[name] = {"samples": seen, "step": self.global_step, "epoch": self.epoch,
+                                        "epochs_seen": seen / max(1, self.n_train),
+                                        "trajectory_epochs": seen / max(1, self.n_trajectories),
+                                        "wall_s": self.wall_s}
+                if self.dist.main:
+                    tmp = self.run_dir / f".{SNAPSHOTS}.tmp"
+                    tmp.write_text(json.dumps(self.snapshots, indent=2, sort_keys=True) + "\n")
+                    os.replace(tmp, self.run_dir / SNAPSHOTS)
 
     # --- metrics ----------------------------------------------------------------------------
     def _write_row(self, **row: Any) -> None:
@@ -451,13 +640,16 @@ class Trainer:
             return
         path = self.run_dir / METRICS
         columns = METRIC_COLUMNS + tuple(f"train_{k}" for k in self.policy.log_keys)
-        # Training samples seen so far (the report's budget measure): whole epochs plus this one's batches.
-        per_epoch = len(self.sampler) * self.dist.world_size
-        row.setdefault("samples", self.epoch * per_epoch + min(per_epoch, self.step_in_epoch * self.cfg.batch_size))
-        row.setdefault("epochs_seen", row["samples"] / max(1, per_epoch))
         new = not path.exists()
+        if not new:  # a log begun by earlier code keeps its columns
+            with path.open(newline="") as f:
+                columns = tuple(next(csv.reader(f), columns))
+        # Training samples seen so far (the report's budget measure) and the two epochs they make.
+        row.setdefault("samples", self.samples_seen)
+        row.setdefault("epochs_seen", row["samples"] / max(1, self.n_train))
+        row.setdefault("trajectory_epochs", row["samples"] / max(1, self.n_trajectories))
         with path.open("a", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=columns)
+            w = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
             if new:
                 w.writeheader()
             w.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in columns})
@@ -568,14 +760,35 @@ class Trainer:
         finally:
             torch.use_deterministic_algorithms(prev_det, warn_only=prev_warn)
 
+    def _stop_reason(self) -> str:
+        """Which limit ends the run at ``total_steps``."""
+        cfg = self.cfg
+        if cfg.max_steps is not None and self.total_steps == cfg.max_steps:
+            return "max_steps"
+        if cfg.max_trajectory_epochs is not None and self.total_steps < cfg.epochs * self.steps_per_epoch:
+            return "trajectory_epochs"
+        return "epochs"
+
+    def _progress(self) -> ProgressLine:
+        cfg = self.cfg
+        name = self.run_dir.name if self.run_dir.name and self.run_dir.name != self.policy.name else ""
+        label = f"train {name} ({self.policy.name})" if name else f"train {self.policy.name}"
+        return ProgressLine(label, self.total_samples, "samples", every_s=cfg.progress_every_s,
+                            enabled=cfg.progress and self.dist.main, log_path=self.run_dir / TRAIN_LOG)
+
+    def _time_left(self) -> float | None:
+        budget = self.cfg.time_budget_min
+        return None if budget is None else max(0.0, budget * 60.0 - self.wall_s)
+
     def _fit(self) -> TrainResult:
         cfg = self.cfg
         t0, offset = time.monotonic(), self.wall_s
-        bar = tqdm(total=self.total_steps, initial=self.global_step, unit="step", dynamic_ncols=True,
-                   disable=not (cfg.progress and self.dist.main), desc=f"train {self.policy.name}")
+        bar = self._progress()
+        bar.start(self.samples_seen)
+        shown = [0.0, 0]  # loss sum and steps since the last progress line
         stop: str | None = None
         if self.global_step >= self.total_steps:
-            stop = "max_steps" if cfg.max_steps is not None and self.global_step >= cfg.max_steps else "epochs"
+            stop = self._stop_reason()
         win = {"loss": 0.0, "grad": 0.0, "n": 0, "samples": 0, "busy": 0.0}  # busy: s in steps
         win_logs = {k: 0.0 for k in self.policy.log_keys}
         epoch_loss = [0.0, 0]
@@ -599,18 +812,26 @@ class Trainer:
                     epoch_loss[1] += 1
                     for k in win_logs:
                         win_logs[k] += logs.get(k, float("nan"))
-                    bar.update(1)
+                    shown[0] += loss
+                    shown[1] += 1
+                    if bar.update(self.samples_seen, f"loss {shown[0] / shown[1]:.4f}", self._time_left()):
+                        shown = [0.0, 0]
 
-                    if cfg.max_steps is not None and self.global_step >= cfg.max_steps:
-                        stop = "max_steps"
+                    if self.global_step >= self.total_steps:
+                        stop = self._stop_reason()
                     elif self._out_of_time():
                         stop = "time_budget"
                     if self.global_step % cfg.log_every_steps == 0:
-                        self._log_window(win, win_logs, bar)
+                        self._log_window(win, win_logs)
                     if stop is not None:
                         break
                     if cfg.checkpoint_every_steps and self.global_step % cfg.checkpoint_every_steps == 0:
                         self._save(LAST)
+                        self._checkpoint_wall = self.wall_s
+                    elif cfg.checkpoint_every_min and self._agree(
+                            self.wall_s - self._checkpoint_wall >= cfg.checkpoint_every_min * 60.0):
+                        self._save(LAST)
+                        self._checkpoint_wall = self.wall_s
                     tick = time.monotonic()
 
                 finished_epoch = self.epoch  # 0-based index of the epoch these steps belong to
@@ -620,7 +841,7 @@ class Trainer:
                     self.step_in_epoch = 0
                 run_over = stop is not None or self.epoch >= cfg.epochs
                 if run_over and win["n"]:
-                    self._log_window(win, win_logs, bar, epoch=finished_epoch)
+                    self._log_window(win, win_logs, epoch=finished_epoch)
                 if run_over or (epoch_done and self.epoch % cfg.eval_every_epochs == 0):
                     train_loss = self._all_mean([epoch_loss[0] / max(1, epoch_loss[1])])[0]
                     self._end_of_epoch(finished_epoch, train_loss, t0, offset)
@@ -628,20 +849,29 @@ class Trainer:
                 elif epoch_done:
                     self.wall_s = self._wall(t0, offset)
                     self._save(LAST)
+                    self._checkpoint_wall = self.wall_s
             if stop is None:
                 stop = "epochs"
         finally:
-            bar.close()
+            best_text = "" if self.best_metric is None else f"best {self.best_metric:.4f}"
+            bar.close(self.samples_seen, ", ".join(x for x in (best_text, f"stopped by {stop}" if stop else "") if x))
         self.wall_s = self._wall(t0, offset)
         last = self._save(LAST, finished=True)
+        missing = [m for m in self.cfg.snapshot_minutes if snapshot_name(m) not in self.snapshots]
+        if missing and self.dist.main:  # a minutes snapshot past the run's end (no time budget to check it by)
+            import sys
+
+            print(f"warning: {', '.join(snapshot_name(m) for m in missing)} not written: the run ended after "
+                  f"{self.wall_s / 60:.2f} min", file=sys.stderr)
         best = self.run_dir / BEST
         return TrainResult(
             run_dir=self.run_dir, last_checkpoint=last, best_checkpoint=best if best.exists() else None,
             global_step=self.global_step, epoch=self.epoch, best_metric=self.best_metric,
-            stop_reason=stop, wall_s=self.wall_s, precision=self.precision,
+            stop_reason=stop, wall_s=self.wall_s, precision=self.precision, samples=self.samples_seen,
+            num_threads=self.num_threads,
         )
 
-    def _log_window(self, win: dict, win_logs: dict, bar, epoch: int | None = None) -> None:
+    def _log_window(self, win: dict, win_logs: dict, epoch: int | None = None) -> None:
         n = max(1, win["n"])
         elapsed = max(1e-9, win["busy"])
         means = self._all_mean([win["loss"] / n, win["grad"] / n] + [v / n for v in win_logs.values()])
@@ -650,7 +880,6 @@ class Trainer:
                "lr": self.optimizer.param_groups[0]["lr"], "samples_per_s": sps, "wall_s": self.wall_s}
         row.update({f"train_{k}": v for k, v in zip(win_logs, means[2:])})
         self._write_row(**row)
-        bar.set_postfix(loss=f"{means[0]:.4f}", samples_per_s=f"{sps:.1f}")
         win.update(loss=0.0, grad=0.0, n=0, samples=0, busy=0.0)
         for k in win_logs:
             win_logs[k] = 0.0
