@@ -204,7 +204,7 @@ stages:
     foreach: ${runs}
     do:
       cmd: >-
-        roboagent-study train --from-params ${key} --run-dir runs/${key}
+        roboagent-study train --from-params ${key} --run-dir runs/${key} --continue
         && roboagent-study train-summary ${key} --metrics runs/${key}/metrics.csv --out results/training
       deps:
         - build/params/train/${key}.json
@@ -213,12 +213,17 @@ stages:
         - src/roboagent_study/__init__.py
         - src/roboagent_study/constants.py
         - src/roboagent_study/params.py
+        - src/roboagent_study/machine.py
         - src/roboagent_study/data
         - src/roboagent_study/policies
         - src/roboagent_study/training
       outs:
-        - runs/${key}
+        - runs/${key}:
+            persist: true       # a killed stage continues from its last.pt (train --continue: same config,
+                                # code and data, else it starts over)
         - results/training/${key}_metrics.csv:
+            cache: false
+        - results/training/${key}_run.json:   # machine, threads, precision, epochs, snapshots (not a metric)
             cache: false
       metrics:                  # final validation loss, samples seen, steps, wall seconds
         - results/training/${key}_summary.json:
@@ -228,7 +233,7 @@ stages:
     foreach: ${plasticity_runs}
     do:
       cmd: >-
-        roboagent-study train --from-params ${key} --run-dir runs/${key}
+        roboagent-study train --from-params ${key} --run-dir runs/${key} --continue
         && roboagent-study train-summary ${key} --metrics runs/${key}/metrics.csv --out results/training
       deps:
         - build/params/train_plasticity/${key}.json
@@ -237,12 +242,17 @@ stages:
         - src/roboagent_study/__init__.py
         - src/roboagent_study/constants.py
         - src/roboagent_study/params.py
+        - src/roboagent_study/machine.py
         - src/roboagent_study/data
         - src/roboagent_study/policies
         - src/roboagent_study/training
       outs:
-        - runs/${key}
+        - runs/${key}:
+            persist: true       # a killed stage continues from its last.pt (train --continue: same config,
+                                # code and data, else it starts over)
         - results/training/${key}_metrics.csv:
+            cache: false
+        - results/training/${key}_run.json:   # machine, threads, precision, epochs, snapshots (not a metric)
             cache: false
       metrics:                  # final validation loss, samples seen, steps, wall seconds
         - results/training/${key}_summary.json:
@@ -252,7 +262,7 @@ stages:
     foreach: ${finetune_runs}
     do:
       cmd: >-
-        roboagent-study train --from-params ${key} --run-dir runs/${key}
+        roboagent-study train --from-params ${key} --run-dir runs/${key} --continue
         && roboagent-study train-summary ${key} --metrics runs/${key}/metrics.csv --out results/training
       deps:
         - build/params/finetune/${key}.json
@@ -264,12 +274,17 @@ stages:
         - src/roboagent_study/__init__.py
         - src/roboagent_study/constants.py
         - src/roboagent_study/params.py
+        - src/roboagent_study/machine.py
         - src/roboagent_study/data
         - src/roboagent_study/policies
         - src/roboagent_study/training
       outs:
-        - runs/${key}
+        - runs/${key}:
+            persist: true       # a killed stage continues from its last.pt (train --continue: same config,
+                                # code and data, else it starts over)
         - results/training/${key}_metrics.csv:
+            cache: false
+        - results/training/${key}_run.json:   # machine, threads, precision, epochs, snapshots (not a metric)
             cache: false
       metrics:                  # final validation loss, samples seen, steps, wall seconds
         - results/training/${key}_summary.json:
@@ -278,7 +293,9 @@ stages:
   eval:
     foreach: ${evals}
     do:
-      cmd: roboagent-study evaluate --from-params ${key} --no-resume --quiet
+      # --continue: a killed stage keeps its finished episodes (persist) and runs the rest; rows of another
+      # checkpoint, config or code are deleted first
+      cmd: roboagent-study evaluate --from-params ${key} --continue
       deps:
         - build/params/eval/${key}.json
         - runs/${item.run}
@@ -294,13 +311,16 @@ stages:
       outs:
         - results/evaluation/${key}/episodes.csv:
             cache: false
+            persist: true
         - results/evaluation/${key}/timing.json:
             cache: false
-        - results/evaluation/${key}/eval_config.json:
+        - results/evaluation/${key}/eval_config.json:   # what the rows are of (resume checks it)
             cache: false
+            persist: true
         - results/evaluation/${key}/tables.json:   # per level, condition, task, activity
             cache: false
-        - results/evaluation/${key}/videos
+        - results/evaluation/${key}/videos:
+            persist: true
       metrics:                  # success, 95% interval, episodes per level (and condition)
         - results/evaluation/${key}/summary.json:
             cache: false
@@ -315,6 +335,7 @@ stages:
         - src/roboagent_study/__init__.py
         - src/roboagent_study/constants.py
         - src/roboagent_study/params.py
+        - src/roboagent_study/machine.py
         - src/roboagent_study/data
         - src/roboagent_study/policies
         - src/roboagent_study/training
@@ -354,6 +375,7 @@ stages:
       - src/roboagent_study/__init__.py
       - src/roboagent_study/constants.py
       - src/roboagent_study/params.py
+      - src/roboagent_study/machine.py
       - src/roboagent_study/notebooks.py
       - src/roboagent_study/reference.py
       - src/roboagent_study/sim
@@ -402,6 +424,7 @@ stages:
       - src/roboagent_study/__init__.py
       - src/roboagent_study/constants.py
       - src/roboagent_study/params.py
+      - src/roboagent_study/machine.py
       - src/roboagent_study/notebooks.py
       - src/roboagent_study/reference.py
       - src/roboagent_study/sim
@@ -478,6 +501,7 @@ stages:
       - src/roboagent_study/__init__.py
       - src/roboagent_study/constants.py
       - src/roboagent_study/params.py
+      - src/roboagent_study/machine.py
       - src/roboagent_study/notebooks.py
       - src/roboagent_study/reference.py
       - src/roboagent_study/sim
@@ -516,6 +540,7 @@ stages:
       - src/roboagent_study/__init__.py
       - src/roboagent_study/constants.py
       - src/roboagent_study/params.py
+      - src/roboagent_study/machine.py
       - src/roboagent_study/notebooks.py
       - src/roboagent_study/reference.py
       - src/roboagent_study/sim
@@ -590,6 +615,7 @@ stages:
       - src/roboagent_study/__init__.py
       - src/roboagent_study/constants.py
       - src/roboagent_study/params.py
+      - src/roboagent_study/machine.py
       - src/roboagent_study/notebooks.py
       - src/roboagent_study/reference.py
       - src/roboagent_study/sim

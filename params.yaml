@@ -134,12 +134,13 @@ trainer:
   channels_last: true         # NHWC convolutions (oneDNN's fast layout)
   grad_clip_norm: 10.0
   time_budget_min: null       # a run of `budgets` stops at its group's budget (samples seen)
-  num_threads: 2              # both cores (nothing else runs during training)
+  num_threads: null           # null: every core (the run records how many it used)
   val_max_samples: 1000       # the validation pass on 1,000 evenly spaced samples (all 7k: ~1 min)
   eval_every_epochs: 1
   log_every_steps: 50
   seed: 0
-  progress: false
+  progress: true              # a line every progress_every_s (15 s): samples of the run's total, loss, samples/s, time left
+  checkpoint_every_min: 2     # last.pt every 2 minutes too: a killed train stage continues from there (train --continue)
 
 training_data:
   kind: roboset
@@ -428,11 +429,14 @@ profiles:
     # the release's optimiser: AdamW at a constant rate, no warm-up; validation on the whole split
     trainer: {epochs: 2000, batch_size: 8, lr: 1.0e-5, lr_schedule: constant, warmup_steps: 0, val_max_samples: null,
               time_budget_min: null, num_threads: null, device: auto}
-    budgets:                  # the paper's measure: 2,000 epochs for every method (samples: null drops ours)
-      main: {samples: null, epochs: 2000}
-      ablation: {samples: null, epochs: 2000}
-      heat_soup: {samples: null, epochs: 2000}
-      plasticity: {samples: null, epochs: 2000}
+    # the paper's measure: 2,000 epochs for every method, as the release counts them: its dataset is indexed
+    # by trajectory (one random timestep each), so an epoch is one sample per training trajectory
+    # (samples: null drops ours)
+    budgets:
+      main: {samples: null, trajectory_epochs: 2000}
+      ablation: {samples: null, trajectory_epochs: 2000}
+      heat_soup: {samples: null, trajectory_epochs: 2000}
+      plasticity: {samples: null, trajectory_epochs: 2000}
     # Every run gets the paper's recipe: 2000 epochs (the budgets above), no time budget, the batch size
     # and learning rate of the paper's tables. The trainer above is MT-ACT's table (lr 1e-5, batch 8), also
     # for VIL and CACTI, whose recipe the paper does not state; RT-1's table (lr 1e-4, batch 64) for RT-1 and

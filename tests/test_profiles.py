@@ -46,10 +46,11 @@ def test_paper_scale_trains_every_run_with_the_papers_recipe(monkeypatch):
         policy = config["policy"]["name"]
         table = paper[RECIPE[policy]]
         t = TrainerConfig.from_dict(config["trainer"])
-        got = {"epochs": t.epochs, "max_steps": t.max_steps, "time_budget_min": t.time_budget_min,
-               "batch_size": t.batch_size, "lr": t.lr}
-        want = {"epochs": paper["mt_act"]["epochs"], "max_steps": None, "time_budget_min": None,
-                "batch_size": table["batch_size"], "lr": table["learning_rate"]}
+        got = {"trajectory_epochs": t.max_trajectory_epochs, "epochs": t.epochs, "max_steps": t.max_steps,
+               "time_budget_min": t.time_budget_min, "batch_size": t.batch_size, "lr": t.lr}
+        # the paper's epochs as its release counts them: one sample per training trajectory
+        want = {"trajectory_epochs": paper["mt_act"]["epochs"], "epochs": paper["mt_act"]["epochs"], "max_steps": None,
+                "time_budget_min": None, "batch_size": table["batch_size"], "lr": table["learning_rate"]}
         if got != want:
             wrong[run] = {k: (got[k], want[k]) for k in got if got[k] != want[k]}
     assert not wrong, f"runs not on the paper's recipe under scale=paper ((got, paper)): {wrong}"

@@ -370,7 +370,7 @@ def test_report_tables_the_budgets_and_flags_an_unequal_one(paper_like):
     text = report.render_report({**tables, "budgets": study.budget_table(params, training)},
                                 list(verdicts.values()), CONFIG, "default")
     assert "## Training budgets" in text and "- `main`: samples held equal; **unequal**" in text
-    assert re.search(r"\| main +\| vil +\| +\| samples +\| 800 +\| 400 +\| 0.40 +\| 50 +\| 1.0 +"
+    assert re.search(r"\| main +\| vil +\| +\| samples +\| 800 +\| final +\| 400 +\| 0.40 +\| - +\| 50 +\| 1.0 +"
                      r"\| \*\*unequal\*\* +\|", text)
     equal = study.budget_table(params, training.assign(samples=800))
     assert "- `main`: samples held equal; equal" in report.render_report(

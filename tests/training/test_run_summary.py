@@ -37,12 +37,21 @@ def test_cli_reads_the_batch_size_from_the_run_record(tmp_path, capsys):
     run = tmp_path / "runs" / "r"
     run.mkdir(parents=True)
     (run / "metrics.csv").write_text(LOG)
-    (run / "run_config.json").write_text(json.dumps({"config": {"trainer": {"batch_size": 4}}}))
+    machine = {"cpu_model": "Some CPU", "cpu_kind": "Some CPU (AMX)", "cpu_flags": ["amx_bf16"], "cores": 16}
+    (run / "run_config.json").write_text(json.dumps({"config": {"trainer": {"batch_size": 4}}, "machine": machine,
+                                                     "num_threads": 16, "precision": "bf16", "n_train": 300,
+                                                     "n_train_trajectories": 12}))
+    (run / "snapshots.json").write_text(json.dumps({"budget.pt": {"samples": 400, "step": 100}}))
     out = tmp_path / "results" / "training"
     assert main(["train-summary", "r", "--metrics", str(run / "metrics.csv"), "--out", str(out)]) == 0
     assert pd.read_csv(out / "r_metrics.csv")["samples_seen"].tolist() == [200, 400, 600]
-    assert json.loads((out / "r_summary.json").read_text())["samples_seen"] == 600
-    assert sorted(p.name for p in out.iterdir()) == ["r_metrics.csv", "r_summary.json"]   # no temporary left
+    summary = json.loads((out / "r_summary.json").read_text())
+    assert summary["samples_seen"] == 600 and tuple(summary) == RUN_METRICS   # the DVC metrics stay numbers
+    record = json.loads((out / "r_run.json").read_text())   # the machine, threads, precision: not a metric
+    assert (record["machine"], record["num_threads"], record["precision"]) == (machine, 16, "bf16")
+    assert (record["samples"], record["frame_epochs"], record["trajectory_epochs"]) == (600, 2.0, 50.0)
+    assert record["snapshots"] == {"budget.pt": {"samples": 400, "step": 100}}
+    assert sorted(p.name for p in out.iterdir()) == ["r_metrics.csv", "r_run.json", "r_summary.json"]  # no temporary
     assert main(["train-summary", "r", "--metrics", str(tmp_path / "nope.csv"), "--out", str(out),
                  "--params", str(tmp_path / "p.yaml")]) == 2
     assert "no training log at" in capsys.readouterr().err

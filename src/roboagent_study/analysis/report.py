@@ -317,7 +317,10 @@ def _budget_section(table: pd.DataFrame | None) -> list[str]:
         return []
     L = ["## Training budgets", "",
          ("Every run of a comparison group trains under one budget (params.yaml `budgets`, by the measure named "
-          "there); `samples` are training samples seen, `epochs` samples / training-set size. A group whose runs "
+          "there); `samples` are training samples seen, `epochs` frame-epochs (samples / training samples) and "
+          "`trajectory epochs` samples / training trajectories, the epochs the paper counts (its release draws one "
+          "timestep per trajectory; the paper trains 2,000). A run that trains on past its budget is counted at its "
+          "`budget.pt`, the weights the comparisons evaluate. A group whose runs "
           "differ by more than 2% in the measure held equal is flagged **unequal**: its comparisons then measure "
           "compute as well as the methods."), ""]
     for group, sub in table.groupby("group", sort=False):
@@ -330,11 +333,16 @@ def _budget_section(table: pd.DataFrame | None) -> list[str]:
     def count(x):
         return f"{x:,.0f}" if pd.notna(x) else "-"
 
+    traj = table["trajectory_epochs"] if "trajectory_epochs" in table else pd.Series(float("nan"), index=table.index)
     shown = table.assign(epochs=table["epochs"].map(lambda x: f"{x:.2f}" if pd.notna(x) else "-"),
+                         **{"trajectory epochs": traj.map(lambda x: f"{x:.1f}" if pd.notna(x) else "-")},
                          minutes=table["wall_s"].map(lambda x: f"{x / 60:.1f}" if pd.notna(x) else "-"),
                          samples=table["samples"].map(count), steps=table["steps"].map(count),
                          unequal=table["unequal"].map({True: "**unequal**", False: ""}))
-    cols = ["group", "run", "compared_in", "measure", "budget", "samples", "epochs", "steps", "minutes", "unequal"]
+    if "checkpoint" not in shown:
+        shown["checkpoint"] = "final"
+    cols = ["group", "run", "compared_in", "measure", "budget", "checkpoint", "samples", "epochs", "trajectory epochs",
+            "steps", "minutes", "unequal"]
     return [*L, "", _md(shown[cols].astype(str)), ""]
 
 

@@ -94,12 +94,21 @@ def load_eval_timings(eval_root: str | os.PathLike) -> dict[str, dict]:
     return {p.name: t for p in sorted(root.iterdir()) if (t := read_json(p / "timing.json")) is not None}
 
 
+#: The budget snapshot's place (``budget.pt`` of a run that trains past its budget), from ``<run>_run.json``.
+BUDGET_SNAPSHOT_COLUMNS = {"budget_samples": "samples", "budget_steps": "step", "budget_epochs_seen": "epochs_seen",
+                           "budget_trajectory_epochs": "trajectory_epochs", "budget_wall_s": "wall_s"}
+
+
 def training_times(training_dir: str | os.PathLike) -> pd.DataFrame:
     """One row per ``<run>_metrics.csv`` of ``training_dir`` (``training.trainer`` logs
     ``wall_s``: the run's wall time, resumed segments included): optimizer steps, epochs begun,
-    training samples seen and epochs seen (samples / training set; NaN for metrics written
-    before the trainer logged them), wall seconds and the best validation loss."""
-    cols = ["run", "steps", "epochs", "samples", "epochs_seen", "wall_s", "best_val_loss"]
+    training samples seen, frame-epochs seen (``epochs_seen``: samples / training samples) and
+    trajectory-epochs (samples / training trajectories, the paper's epochs; NaN for metrics
+    written before the trainer logged them), wall seconds and the best validation loss; from the
+    run's record (``<run>_run.json``, where there is one) the CPU, threads and precision it
+    trained with and where its ``budget.pt`` was taken (``BUDGET_SNAPSHOT_COLUMNS``; NaN without one)."""
+    cols = ["run", "steps", "epochs", "samples", "epochs_seen", "trajectory_epochs", "wall_s", "best_val_loss",
+            "cpu_kind", "num_threads", "precision", *BUDGET_SNAPSHOT_COLUMNS]
     recs = []
     root = Path(training_dir)
     for f in sorted(root.glob("*_metrics.csv")) if root.is_dir() else []:
@@ -111,10 +120,18 @@ def training_times(training_dir: str | os.PathLike) -> pd.DataFrame:
         def top(col: str) -> float:
             return float(m[col].max()) if col in m and m[col].notna().any() else float("nan")
 
-        recs.append({"run": f.name[: -len("_metrics.csv")], "steps": int(m["step"].max()),
+        run = f.name[: -len("_metrics.csv")]
+        record = read_json(root / f"{run}_run.json") or {}
+        budget = (record.get("snapshots") or {}).get("budget.pt") or {}
+        recs.append({"run": run, "steps": int(m["step"].max()),
                      "epochs": int(m["epoch"].max()) + 1 if "epoch" in m else None,
-                     "samples": top("samples"), "epochs_seen": top("epochs_seen"), "wall_s": top("wall_s"),
-                     "best_val_loss": float(val.min()) if len(val) else float("nan")})
+                     "samples": top("samples"), "epochs_seen": top("epochs_seen"),
+                     "trajectory_epochs": top("trajectory_epochs"), "wall_s": top("wall_s"),
+                     "best_val_loss": float(val.min()) if len(val) else float("nan"),
+                     "cpu_kind": (record.get("machine") or {}).get("cpu_kind"),
+                     "num_threads": record.get("num_threads"), "precision": record.get("precision"),
+                     **{c: float(budget[k]) if budget.get(k) is not None else float("nan")
+                        for c, k in BUDGET_SNAPSHOT_COLUMNS.items()}})
     return pd.DataFrame(recs, columns=cols)
 
 
@@ -125,12 +142,13 @@ def training_curves(training_dir: str | os.PathLike) -> dict[str, pd.DataFrame]:
     return {f.name[: -len("_metrics.csv")]: pd.read_csv(f) for f in files}
 
 
-BUDGET_COLUMNS = ["group", "run", "compared_in", "measure", "budget", "samples", "epochs", "steps", "wall_s",
-                  "unequal"]
+BUDGET_COLUMNS = ["group", "run", "compared_in", "measure", "budget", "checkpoint", "samples", "epochs",
+                  "trajectory_epochs", "steps", "wall_s", "unequal"]
 #: Relative spread of the measure held equal above which a group's budget is flagged unequal.
 BUDGET_TOLERANCE = 0.02
 #: The measured column of each budget measure (``training.train.BUDGET_MEASURES``).
-_MEASURED = {"samples": "samples", "epochs": "epochs", "minutes": "wall_s"}
+_MEASURED = {"samples": "samples", "epochs": "epochs", "trajectory_epochs": "trajectory_epochs",
+             "minutes": "wall_s"}
 
 
 def compared_runs(params: Mapping[str, Any]) -> dict[str, list[str]]:
@@ -153,10 +171,12 @@ def budget_table(params: Mapping[str, Any], training: pd.DataFrame) -> pd.DataFr
     """One row per training run that names a ``budget`` (params.yaml ``runs`` / ``plasticity_runs``
     / ``finetune_runs``) or that a comparison of the report compares (``compared_runs``), grouped
     by its budget (``(none)`` without one): the budget and what the run measured (samples seen,
-    epochs seen, optimizer steps, wall seconds; for metrics that predate the samples column,
-    samples = steps x the run's batch size). ``unequal`` flags a group whose runs differ by
-    more than ``BUDGET_TOLERANCE`` in the measure held equal, and every run of a comparison whose
-    runs do not all name the same budget."""
+    frame-epochs and trajectory-epochs seen, optimizer steps, wall seconds; for metrics that
+    predate the samples column, samples = steps x the run's batch size). A run that trains past
+    its budget (``train_to``) is counted at its ``budget.pt`` (``checkpoint``), the weights its
+    group's comparisons evaluate; ``final`` is the run's end. ``unequal`` flags a group whose runs
+    differ by more than ``BUDGET_TOLERANCE`` in the measure held equal, and every run of a
+    comparison whose runs do not all name the same budget."""
     from ..training.train import RUN_SECTIONS, budget_of
 
     specs = {run: dict(spec or {}) for section in RUN_SECTIONS for run, spec in dict(params.get(section) or {}).items()}
@@ -169,15 +189,21 @@ def budget_table(params: Mapping[str, Any], training: pd.DataFrame) -> pd.DataFr
             continue
         measure, value = budget_of(str(spec["budget"]), params.get("budgets")) if spec.get("budget") else ("-", None)
         m = measured.loc[run] if run in measured.index else None
-        get = (lambda c, m=m: float(m[c]) if m is not None and pd.notna(m[c]) else float("nan"))
+        get = (lambda c, m=m: float(m[c]) if m is not None and c in m and pd.notna(m[c]) else float("nan"))
+        checkpoint = "final"
+        if spec.get("train_to") is not None and spec.get("budget"):  # counted where budget.pt was kept
+            checkpoint = "budget.pt"
+            get = (lambda c, m=m: float(m[f"budget_{c}"]) if m is not None and f"budget_{c}" in m
+                   and pd.notna(m[f"budget_{c}"]) else float("nan"))
         samples = get("samples")
         if math.isnan(samples) and not math.isnan(get("steps")):  # metrics from before the trainer logged samples
             from ..training.train import config_from_params
 
             samples = get("steps") * int(config_from_params(params, run)["trainer"].get("batch_size", 1))
         recs.append({"group": str(spec.get("budget") or "(none)"), "run": run, "compared_in": "; ".join(where[run]),
-                     "measure": measure, "budget": "-" if value is None else f"{value:g}", "samples": samples,
-                     "epochs": get("epochs_seen"), "steps": get("steps"), "wall_s": get("wall_s"), "unequal": False})
+                     "measure": measure, "budget": "-" if value is None else f"{value:g}", "checkpoint": checkpoint,
+                     "samples": samples, "epochs": get("epochs_seen"), "trajectory_epochs": get("trajectory_epochs"),
+                     "steps": get("steps"), "wall_s": get("wall_s"), "unequal": False})
     out = pd.DataFrame(recs, columns=BUDGET_COLUMNS)
     for group, idx in out.groupby("group").groups.items():
         sub = out.loc[idx]
@@ -767,9 +793,12 @@ def hyperparameter_table(params: Mapping[str, Any], runs: Sequence[str], paper_h
         used = set()
         for hp, value in paper.items():
             if hp == "epochs" and training is not None and run in set(training["run"]):
-                seen = training[training["run"] == run].iloc[0]["epochs_seen"]
+                r = training[training["run"] == run].iloc[0]
+                seen, traj = r["epochs_seen"], r.get("trajectory_epochs", float("nan"))
                 cap = sections["trainer"].get("epochs")
                 ours = f"{seen:.2f} seen (cap {cap})" if pd.notna(seen) else f"cap {cap}, epochs seen not logged"
+                if pd.notna(traj):  # the paper's epochs are these (the release: one sample per trajectory)
+                    ours = f"{traj:.1f} trajectory-epochs, {ours.replace('seen', 'frame-epochs')}"
                 recs.append({"run": run, "policy": c["policy"], "hyperparameter": hp, "paper": _fmt_value(value),
                              "ours": ours, "where": "results/training (samples seen / training set)"})
                 used.add(("trainer", "epochs"))
