@@ -31,10 +31,10 @@ def _copy_repo(dst: Path) -> None:
             shutil.copy2(src, dst / f)
 
 
-def _run(root: Path, env: dict, *cmd: str, timeout: float = 300) -> str:
+def _run(root: Path, env: dict, *cmd: str, timeout: float = 300, stderr: bool = False) -> str:
     proc = subprocess.run(list(cmd), cwd=root, env=env, capture_output=True, text=True, timeout=timeout)
     assert proc.returncode == 0, f"{cmd}:\n" + proc.stdout[-4000:] + proc.stderr[-4000:]
-    return proc.stdout
+    return proc.stdout + proc.stderr if stderr else proc.stdout
 
 
 @pytest.fixture(scope="module")
@@ -54,18 +54,28 @@ def smoke_experiment(tmp_path_factory):
     _run(root, env, "git", "config", "user.email", "smoke@localhost")
     _run(root, env, "git", "add", "-A")
     _run(root, env, "git", "commit", "-qm", "the committed study")
-    _run(root, env, *dvc, "exp", "run", "--temp", "-S", "scale=smoke", "-n", "smoke", timeout=3600)
+    log = _run(root, env, *dvc, "exp", "run", "--temp", "-S", "scale=smoke", "-n", "smoke", timeout=3600, stderr=True)
     untouched = _run(root, env, "git", "status", "--porcelain")
     show = json.loads(_run(root, env, *dvc, "exp", "show", "--json"))
     table = _run(root, env, *dvc, "exp", "show", "--csv", *COMPARE)
     _run(root, env, *dvc, "exp", "apply", "smoke")
-    return SimpleNamespace(root=root, env=env, untouched=untouched, show=show, table=table)
+    return SimpleNamespace(root=root, env=env, untouched=untouched, show=show, table=table, log=log)
 
 
 @pytest.fixture(scope="module")
 def smoke_run(smoke_experiment):
     """The scratch clone's root, the smoke experiment's results in its working tree."""
     return smoke_experiment.root
+
+
+def test_train_and_eval_stages_print_progress_lines(smoke_experiment):
+    """Where a long stage is, on the terminal: samples seen of the run's total, episodes of the evaluation's."""
+    import re
+
+    log = smoke_experiment.log
+    assert re.search(r"^train mt_act: [\d,]+/[\d,]+ samples \(\d+%\), .*done$", log, re.M), log[-3000:]
+    assert re.search(r"^train abl_chunk40 \(mt_act\): [\d,]+/[\d,]+ samples", log, re.M)
+    assert re.search(r"^evaluate mt_act: [\d,]+/[\d,]+ episodes \(\d+%\), .*done$", log, re.M), log[-3000:]
 
 
 def test_dataset_report_outputs(smoke_run):
