@@ -49,7 +49,8 @@ def test_every_run_has_a_line_in_the_training_plots():
 
 def test_results_training_holds_only_what_the_train_stages_write():
     written = {f"{r}_{suffix}" for r in _runs() for suffix in ("metrics.csv", "summary.json")}
-    assert {p.name for p in (RESULTS / "training").iterdir()} == written
+    records = {f"{r}_run.json" for r in _runs()}   # the run's record (machine, threads, epochs): newer stages
+    assert written <= {p.name for p in (RESULTS / "training").iterdir()} <= written | records
 
 
 def _committed_evals() -> list[str]:

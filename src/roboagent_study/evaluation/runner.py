@@ -319,13 +319,11 @@ def evaluate(config: EvalConfig, source, out_dir: str | os.PathLike, *,
         f"in {len(jobs)} jobs")
     n_workers = min(config.n_workers(), len(jobs))
     bar = _Progress(f"evaluate {out_dir.name}", len(plan), skipped, progress)
-    try:
-        if n_workers <= 1:
-            _run_serial(jobs, source, setup, log_file, bar)
-        elif jobs:
-            _run_parallel(jobs, source, setup, log_file, bar, n_workers, log)
-    finally:
-        bar.close()
+    if n_workers <= 1:
+        _run_serial(jobs, source, setup, log_file, bar)
+    elif jobs:
+        _run_parallel(jobs, source, setup, log_file, bar, n_workers, log)
+    bar.close()  # (not after a crash: "done" would say otherwise)
     elapsed = time.perf_counter() - t_start
     new_rows = log_file.new_rows
     timing = {**timing_summary(new_rows, wall_s=elapsed if new_rows else None), "workers": n_workers,

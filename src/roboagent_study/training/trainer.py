@@ -30,6 +30,7 @@ import json
 import math
 import os
 import random
+import sys
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -852,15 +853,17 @@ class Trainer:
                     self._checkpoint_wall = self.wall_s
             if stop is None:
                 stop = "epochs"
-        finally:
-            best_text = "" if self.best_metric is None else f"best {self.best_metric:.4f}"
-            bar.close(self.samples_seen, ", ".join(x for x in (best_text, f"stopped by {stop}" if stop else "") if x))
+        except BaseException:
+            if self.dist.main and cfg.progress:  # the line says where the run stopped, not "done"
+                print(f"{bar.label}: stopped at {self.samples_seen:,}/{self.total_samples:,} samples "
+                      "(interrupted or failed)", file=sys.stderr)
+            raise
+        best_text = "" if self.best_metric is None else f"best {self.best_metric:.4f}"
+        bar.close(self.samples_seen, ", ".join(x for x in (best_text, f"stopped by {stop}") if x))
         self.wall_s = self._wall(t0, offset)
         last = self._save(LAST, finished=True)
         missing = [m for m in self.cfg.snapshot_minutes if snapshot_name(m) not in self.snapshots]
         if missing and self.dist.main:  # a minutes snapshot past the run's end (no time budget to check it by)
-            import sys
-
             print(f"warning: {', '.join(snapshot_name(m) for m in missing)} not written: the run ended after "
                   f"{self.wall_s / 60:.2f} min", file=sys.stderr)
         best = self.run_dir / BEST
