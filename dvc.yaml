@@ -223,7 +223,7 @@ stages:
     foreach: ${runs}
     do:
       cmd: >-
-        roboagent-study train --from-params ${key} --run-dir runs/${key}
+        roboagent-study train --from-params ${key} --run-dir runs/${key} --continue
         && roboagent-study train-summary ${key} --metrics runs/${key}/metrics.csv --out results/training
       deps:
         - build/params/train/${key}.json
@@ -232,12 +232,17 @@ stages:
         - src/roboagent_study/__init__.py
         - src/roboagent_study/constants.py
         - src/roboagent_study/params.py
+        - src/roboagent_study/machine.py
         - src/roboagent_study/data
         - src/roboagent_study/policies
         - src/roboagent_study/training
       outs:
-        - runs/${key}
+        - runs/${key}:
+            persist: true       # a killed stage continues from its last.pt (train --continue: same config,
+                                # code and data, else it starts over)
         - results/training/${key}_metrics.csv:
+            cache: false
+        - results/training/${key}_run.json:   # machine, threads, precision, epochs, snapshots (not a metric)
             cache: false
       metrics:                  # final validation loss, samples seen, steps, wall seconds
         - results/training/${key}_summary.json:
@@ -247,7 +252,7 @@ stages:
     foreach: ${plasticity_runs}
     do:
       cmd: >-
-        roboagent-study train --from-params ${key} --run-dir runs/${key}
+        roboagent-study train --from-params ${key} --run-dir runs/${key} --continue
         && roboagent-study train-summary ${key} --metrics runs/${key}/metrics.csv --out results/training
       deps:
         - build/params/train_plasticity/${key}.json
@@ -256,12 +261,17 @@ stages:
         - src/roboagent_study/__init__.py
         - src/roboagent_study/constants.py
         - src/roboagent_study/params.py
+        - src/roboagent_study/machine.py
         - src/roboagent_study/data
         - src/roboagent_study/policies
         - src/roboagent_study/training
       outs:
-        - runs/${key}
+        - runs/${key}:
+            persist: true       # a killed stage continues from its last.pt (train --continue: same config,
+                                # code and data, else it starts over)
         - results/training/${key}_metrics.csv:
+            cache: false
+        - results/training/${key}_run.json:   # machine, threads, precision, epochs, snapshots (not a metric)
             cache: false
       metrics:                  # final validation loss, samples seen, steps, wall seconds
         - results/training/${key}_summary.json:
@@ -271,7 +281,7 @@ stages:
     foreach: ${finetune_runs}
     do:
       cmd: >-
-        roboagent-study train --from-params ${key} --run-dir runs/${key}
+        roboagent-study train --from-params ${key} --run-dir runs/${key} --continue
         && roboagent-study train-summary ${key} --metrics runs/${key}/metrics.csv --out results/training
       deps:
         - build/params/finetune/${key}.json
@@ -283,12 +293,17 @@ stages:
         - src/roboagent_study/__init__.py
         - src/roboagent_study/constants.py
         - src/roboagent_study/params.py
+        - src/roboagent_study/machine.py
         - src/roboagent_study/data
         - src/roboagent_study/policies
         - src/roboagent_study/training
       outs:
-        - runs/${key}
+        - runs/${key}:
+            persist: true       # a killed stage continues from its last.pt (train --continue: same config,
+                                # code and data, else it starts over)
         - results/training/${key}_metrics.csv:
+            cache: false
+        - results/training/${key}_run.json:   # machine, threads, precision, epochs, snapshots (not a metric)
             cache: false
       metrics:                  # final validation loss, samples seen, steps, wall seconds
         - results/training/${key}_summary.json:
@@ -297,7 +312,9 @@ stages:
   eval:
     foreach: ${evals}
     do:
-      cmd: roboagent-study evaluate --from-params ${key} --no-resume --quiet
+      # --continue: a killed stage keeps its finished episodes (persist) and runs the rest; rows of another
+      # checkpoint, config or code are deleted first
+      cmd: roboagent-study evaluate --from-params ${key} --continue
       deps:
         - build/params/eval/${key}.json
         - runs/${item.run}
@@ -313,13 +330,16 @@ stages:
       outs:
         - results/evaluation/${key}/episodes.csv:
             cache: false
+            persist: true
         - results/evaluation/${key}/timing.json:
             cache: false
-        - results/evaluation/${key}/eval_config.json:
+        - results/evaluation/${key}/eval_config.json:   # what the rows are of (resume checks it)
             cache: false
+            persist: true
         - results/evaluation/${key}/tables.json:   # intervals, episodes; per level, condition, task, activity
             cache: false
-        - results/evaluation/${key}/videos
+        - results/evaluation/${key}/videos:
+            persist: true
       metrics:                  # the success rate per level (and condition): one column each in dvc exp show
         - results/evaluation/${key}/summary.json:
             cache: false
@@ -334,6 +354,7 @@ stages:
         - src/roboagent_study/__init__.py
         - src/roboagent_study/constants.py
         - src/roboagent_study/params.py
+        - src/roboagent_study/machine.py
         - src/roboagent_study/data
         - src/roboagent_study/policies
         - src/roboagent_study/training
@@ -373,6 +394,7 @@ stages:
       - src/roboagent_study/__init__.py
       - src/roboagent_study/constants.py
       - src/roboagent_study/params.py
+      - src/roboagent_study/machine.py
       - src/roboagent_study/notebooks.py
       - src/roboagent_study/reference.py
       - src/roboagent_study/sim
@@ -424,6 +446,7 @@ stages:
       - src/roboagent_study/__init__.py
       - src/roboagent_study/constants.py
       - src/roboagent_study/params.py
+      - src/roboagent_study/machine.py
       - src/roboagent_study/notebooks.py
       - src/roboagent_study/reference.py
       - src/roboagent_study/sim
@@ -503,6 +526,7 @@ stages:
       - src/roboagent_study/__init__.py
       - src/roboagent_study/constants.py
       - src/roboagent_study/params.py
+      - src/roboagent_study/machine.py
       - src/roboagent_study/notebooks.py
       - src/roboagent_study/reference.py
       - src/roboagent_study/sim
@@ -544,6 +568,7 @@ stages:
       - src/roboagent_study/__init__.py
       - src/roboagent_study/constants.py
       - src/roboagent_study/params.py
+      - src/roboagent_study/machine.py
       - src/roboagent_study/notebooks.py
       - src/roboagent_study/reference.py
       - src/roboagent_study/sim
@@ -621,6 +646,7 @@ stages:
       - src/roboagent_study/__init__.py
       - src/roboagent_study/constants.py
       - src/roboagent_study/params.py
+      - src/roboagent_study/machine.py
       - src/roboagent_study/notebooks.py
       - src/roboagent_study/reference.py
       - src/roboagent_study/sim
