@@ -362,14 +362,15 @@ def test_the_spread_over_training_seeds_stands_beside_the_intervals():
         ReportConfig.from_dict({**REPORT, "seeds": {"mt_act": "mt_act_seed1"}})
 
 
-def test_the_final_weights_of_the_training_time_sweep_take_the_measured_minutes():
-    cfg = ReportConfig.from_dict({**REPORT, "training_time": {4: "mt_act_4min", "final": "mt_act"}})
-    rows = frame(episodes("mt_act_4min", "L1", "flap_open_oven", 2),
+def test_the_final_weights_of_the_training_time_sweep_take_the_runs_samples_and_minutes():
+    cfg = ReportConfig.from_dict({**REPORT, "training_time": {10000: "mt_act_10k", "final": "mt_act"}})
+    rows = frame([dict(r, run="mt_act") for r in episodes("mt_act_10k", "L1", "flap_open_oven", 2)],
                  [dict(r, run="mt_act") for r in episodes("mt_act", "L1", "flap_open_oven", 8)])
     training = pd.DataFrame([{"run": "mt_act", "steps": 5000, "epochs": 2, "samples": 40000, "epochs_seen": 1.4,
                               "wall_s": 870.0, "best_val_loss": 0.2}])
     t = study.sweep_table(rows, cfg, "training_time", training=training)
-    assert list(zip(t["value"], t["eval"])) == [(4.0, "mt_act_4min"), (14.5, "mt_act")]
+    assert list(zip(t["value"], t["eval"])) == [(10000.0, "mt_act_10k"), (40000.0, "mt_act")]
+    assert list(t["minutes"]) == pytest.approx([870 / 4 / 60, 870 / 60])
     with pytest.raises(ValueError, match=r"report.data_size maps numbers to evals; \['final'\] are not numbers"):
         ReportConfig.from_dict({**REPORT, "data_size": {"final": "abl_aug0"}})
 
@@ -392,15 +393,17 @@ def test_budget_samples_of_old_metrics_come_from_the_steps():
 
 
 def test_what_each_doubling_of_training_bought_is_paired_on_common_episodes():
-    cfg = ReportConfig.from_dict({**REPORT, "training_time": {2: "mt_act_2min", 4: "mt_act_4min",
+    cfg = ReportConfig.from_dict({**REPORT, "training_time": {7200: "mt_act_2min", 14400: "mt_act_4min",
                                                                      "final": "mt_act"}, "target_success": 0.6})
-    rows = frame(episodes("mt_act_2min", "L1", "flap_open_oven", 1, n=5),
-                 episodes("mt_act_4min", "L1", "flap_open_oven", 2, n=5),
+    rows = frame([dict(r, run="mt_act") for r in episodes("mt_act_2min", "L1", "flap_open_oven", 1, n=5)],
+                 [dict(r, run="mt_act") for r in episodes("mt_act_4min", "L1", "flap_open_oven", 2, n=5)],
                  [dict(r, run="mt_act") for r in episodes("mt_act", "L1", "flap_open_oven", 8)])
     training = pd.DataFrame([{"run": "mt_act", "steps": 900, "epochs": 1, "samples": 28800, "epochs_seen": 0.5,
                               "wall_s": 480.0, "best_val_loss": 0.3}])
     t = study.training_doublings(rows, cfg, training)
-    assert list(zip(t["from_min"], t["to_min"], t["ratio"])) == [(2.0, 4.0, 2.0), (4.0, 8.0, 2.0)]
+    # samples 7,200 / 14,400 / the run's 28,800, at its 1/60 s a sample: 2 / 4 / 8 minutes
+    assert list(zip(t["from_samples"], t["to_samples"], t["ratio"])) == [(7200, 14400, 2.0), (14400, 28800, 2.0)]
+    assert list(zip(t["from_min"], t["to_min"])) == [(2.0, 4.0), (4.0, 8.0)]
     last = t.iloc[-1]
     # paired on the 5 episodes the 4-minute weights were evaluated on: 2/5 -> 5/5
     assert (last["episodes"], last["from_rate"], last["to_rate"]) == (5, 0.4, 1.0)
@@ -409,7 +412,7 @@ def test_what_each_doubling_of_training_bought_is_paired_on_common_episodes():
     text = "\n".join(report.target_lines(main, t, cfg))
     # 8/10 at L1: the Wilson interval [49.0, 94.3] contains 60%
     assert "against the target of 60%" in text and "**inconclusive**" in text
-    assert "4.0 -> 8.0 minutes (x2.0 the compute), changed L1 success by +60.0 points" in text
+    assert "14,400 -> 28,800 samples (4.0 -> 8.0 minutes, x2.0 the compute), changed L1 success by +60.0 points" in text
     met = ReportConfig.from_dict({**REPORT, "target_success": 0.4})
     assert "**met**" in "\n".join(report.target_lines(main, t, met))
     assert report.target_lines(main, t, ReportConfig.from_dict(REPORT)) == []

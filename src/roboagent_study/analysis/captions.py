@@ -91,9 +91,11 @@ def caption_training_time(table: pd.DataFrame, paper: Mapping[str, Any]) -> str:
     if table.empty:
         ours = NONE_YET
     else:
-        ours = "; ".join(f"{r.value:.2f} min {_rate(table, eval=r.eval)}" for r in table.itertuples())
+        ours = "; ".join(f"{r.value:,.0f} samples ({r.minutes:.1f} min) {_rate(table, eval=r.eval)}"
+                         for r in table.itertuples())
     return _paragraph("Success against training time", "L1 success of the universal policy's weights at "
-                      "several training times (beyond the paper), with the 95% Wilson interval as a band.",
+                      "several points of its training, by samples seen (and the minutes they took here; "
+                      "beyond the paper), with the 95% Wilson interval as a band.",
                       f"only the final weights are evaluated, after {epochs} epochs.", ours)
 
 
@@ -102,7 +104,8 @@ def caption_training_doublings(table: pd.DataFrame) -> str:
     if table.empty:
         ours = NONE_YET
     else:
-        ours = "; ".join(f"{r.from_min:.2f} -> {r.to_min:.2f} min (x{r.ratio:.1f}): {100 * r.from_rate:.1f}% -> "
+        ours = "; ".join(f"{r.from_samples:,.0f} -> {r.to_samples:,.0f} samples, {r.from_min:.1f} -> "
+                         f"{r.to_min:.1f} min (x{r.ratio:.1f}): {100 * r.from_rate:.1f}% -> "
                          f"{100 * r.to_rate:.1f}%, {100 * r.gain:+.1f} points [{100 * r.ci_low:+.1f}, "
                          f"{100 * r.ci_high:+.1f}] on {r.episodes} episodes" for r in table.itertuples())
     return _paragraph("What more training bought", "The change of L1 success between consecutive points of "

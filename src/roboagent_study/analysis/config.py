@@ -19,7 +19,7 @@ PLASTICITY_KEYS = ("finetuned", "single_task", "activities_before", "activities_
                    "original_after", "new_task")
 HEAT_SOUP_KEYS = ("single_task", "single_activity", "universal")
 #: Sweeps beyond the paper (``ReportConfig`` field -> what the swept value is).
-SWEEPS = {"training_time": "training time (minutes)", "data_size": "fraction of the training trajectories"}
+SWEEPS = {"training_time": "training samples seen", "data_size": "fraction of the training trajectories"}
 
 #: The training-time sweep's key for a run's final weights: their minutes are the run's measured wall time.
 FINAL = "final"
@@ -53,9 +53,10 @@ class ReportConfig:
     heat_soup: ``single_task`` (one eval per Heat Soup task, each holding its own task),
         ``single_activity`` and ``universal`` (evals).
     hyperparameter_runs: training runs whose configuration is tabulated beside the paper's.
-    training_time: minutes of training -> eval at L1 (snapshots of one run): success against
-        training time (beyond the paper); the key ``final`` stands for the run's last weights, at
-        the run's measured minutes.
+    training_time: training samples seen -> eval at L1 (snapshots of one run, ``snapshot_samples``):
+        success against training compute (beyond the paper), in samples (the same on every
+        machine) and in the run's measured minutes at that point; the key ``final`` stands for the
+        run's last weights, at the run's samples.
     data_size: fraction of the training trajectories -> eval at L1: success against data size
         (beyond the paper).
     roles: role -> eval for the claims' named methods (default ``DEFAULT_ROLES``: each role is

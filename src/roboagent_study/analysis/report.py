@@ -86,8 +86,11 @@ def _ablation_md(table: pd.DataFrame) -> pd.DataFrame:
 def _sweep_md(table: pd.DataFrame | None, what: str) -> pd.DataFrame:
     if table is None or table.empty:
         return pd.DataFrame()
-    return pd.DataFrame({what: [f"{v:g}" for v in table["value"]], "eval": table["eval"],
-                         "tasks": table["tasks"].astype(int).astype(str), "success": _rate_cells(table)})
+    out = {what: [f"{v:,.0f}" if v >= 100 else f"{v:g}" for v in table["value"]]}
+    if "minutes" in table and table["minutes"].notna().any():
+        out["minutes"] = [f"{m:.1f}" for m in table["minutes"]]
+    return pd.DataFrame({**out, "eval": table["eval"], "tasks": table["tasks"].astype(int).astype(str),
+                         "success": _rate_cells(table)})
 
 
 def _whole_md(table: pd.DataFrame | None) -> pd.DataFrame:
@@ -138,8 +141,8 @@ def target_lines(main: pd.DataFrame | None, doublings: pd.DataFrame | None, cfg:
     if doublings is None or doublings.empty:
         return [*L, "No training-time sweep was evaluated: what more compute would buy is not measured.", ""]
     d = doublings.iloc[-1]
-    L += [f"The last step of the training-time sweep, {d['from_min']:.1f} -> {d['to_min']:.1f} minutes "
-          f"(x{d['ratio']:.1f} the compute), changed {level} success by {100 * d['gain']:+.1f} points "
+    L += [f"The last step of the training sweep, {d['from_samples']:,.0f} -> {d['to_samples']:,.0f} samples "
+          f"({d['from_min']:.1f} -> {d['to_min']:.1f} minutes, x{d['ratio']:.1f} the compute), changed {level} success by {100 * d['gain']:+.1f} points "
           f"[{100 * d['ci_low']:+.1f}, {100 * d['ci_high']:+.1f}] on the {int(d['episodes'])} episodes both "
           f"evaluated ({100 * d['from_rate']:.1f}% -> {100 * d['to_rate']:.1f}%). That is the measured basis for "
           "what the next doubling of training would buy; success against training time is in the table "
@@ -235,7 +238,7 @@ def render_report(tables: Mapping[str, pd.DataFrame], verdicts: Sequence[Verdict
     L += target_lines(tables.get("main_by_level"), tables.get("training_doublings"), cfg)
     L += ["## Beyond the paper", "",
           "### Whole activities played in one episode", "", _md(_whole_md(tables.get("whole_activities"))),
-          "### Success against training time (L1)", "", _md(_sweep_md(tables.get("training_time"), "minutes")),
+          "### Success against training time (L1)", "", _md(_sweep_md(tables.get("training_time"), "samples")),
           "### Success against data size (L1)", "", _md(_sweep_md(tables.get("data_size"), "fraction"))]
     hp = tables.get("hyperparameters")
     if hp is not None:

@@ -548,39 +548,57 @@ def universal_per_task(rows: pd.DataFrame, cfg: ReportConfig, paper_table: Mappi
 
 
 
+def _run_row(rows: pd.DataFrame, ev: str, training: pd.DataFrame | None) -> pd.Series | None:
+    """The training table's row of the run ``ev`` evaluated (None unless exactly one)."""
+    runs = set(rows.loc[rows["eval"] == ev, "run"]) if len(rows) else set()
+    t = training[training["run"].isin(runs)] if training is not None and len(training) else pd.DataFrame()
+    return t.iloc[0] if len(t) == 1 else None
+
+
 def _sweep_value(rows: pd.DataFrame, ev: str, key: str, training: pd.DataFrame | None) -> float:
     if key != FINAL:
         return float(key)
-    runs = set(rows.loc[rows["eval"] == ev, "run"]) if len(rows) else set()
-    t = training[training["run"].isin(runs)] if training is not None and len(training) else pd.DataFrame()
-    return float(t["wall_s"].iloc[0]) / 60 if len(t) == 1 else float("nan")
+    run = _run_row(rows, ev, training)
+    return float(run["samples"]) if run is not None else float("nan")
+
+
+def _sweep_minutes(rows: pd.DataFrame, ev: str, samples: float, training: pd.DataFrame | None) -> float:
+    """Minutes the run had trained when it had seen ``samples``: its measured seconds per sample."""
+    run = _run_row(rows, ev, training)
+    if run is None or not run["samples"] or math.isnan(float(run["wall_s"])):
+        return float("nan")
+    return samples * float(run["wall_s"]) / float(run["samples"]) / 60
 
 
 def sweep_table(rows: pd.DataFrame, cfg: ReportConfig, name: str, level: str = "L1",
                 training: pd.DataFrame | None = None) -> pd.DataFrame:
-    """Success at ``level`` against a swept value (``SWEEPS``: training time, data size). The
-    training-time key ``final`` takes the run's measured minutes from ``training`` (NaN if absent)."""
-    cols = ["sweep", "value", "eval", "level", "tasks", *RATE_COLUMNS]
+    """Success at ``level`` against a swept value (``SWEEPS``: training samples, data size). The
+    training sweep's key ``final`` takes the run's samples from ``training`` (NaN if absent), and
+    its ``minutes`` column the run's measured minutes at each point."""
+    cols = ["sweep", "value", "minutes", "eval", "level", "tasks", *RATE_COLUMNS]
     sweep = getattr(cfg, name)
-    parts = [level_rates(rows, [ev], [level]).assign(sweep=SWEEPS[name], value=_sweep_value(rows, ev, v, training))
-             for v, ev in sweep.items()]
+    parts = []
+    for v, ev in sweep.items():
+        value = _sweep_value(rows, ev, v, training)
+        minutes = _sweep_minutes(rows, ev, value, training) if name == "training_time" else float("nan")
+        parts.append(level_rates(rows, [ev], [level]).assign(sweep=SWEEPS[name], value=value, minutes=minutes))
     parts = [p for p in parts if len(p)]
     if not parts:
         return _empty(cols)
     return pd.concat(parts, ignore_index=True)[cols].sort_values("value", kind="stable").reset_index(drop=True)
 
 
-DOUBLING_COLUMNS = ("from_min", "to_min", "ratio", "from_eval", "to_eval", "episodes", "from_rate", "to_rate",
-                    "gain", "ci_low", "ci_high")
+DOUBLING_COLUMNS = ("from_samples", "to_samples", "from_min", "to_min", "ratio", "from_eval", "to_eval", "episodes",
+                    "from_rate", "to_rate", "gain", "ci_low", "ci_high")
 
 
 def training_doublings(rows: pd.DataFrame, cfg: ReportConfig, training: pd.DataFrame | None = None,
                        level: str = "L1") -> pd.DataFrame:
-    """What more training bought: for each step of the training-time sweep (one run's weights
-    at increasing minutes), the change of ``level`` success from one point to the next, paired
-    on the episodes both evaluated, with Newcombe's 95% interval (``stats.difference``). The
-    last row (e.g. half the run -> the whole run, a doubling) is the measured basis for what the
-    next doubling of compute would buy."""
+    """What more training bought: for each step of the training sweep (one run's weights at
+    increasing samples seen), the change of ``level`` success from one point to the next, paired
+    on the episodes both evaluated, with Newcombe's 95% interval (``stats.difference``); ``ratio``
+    is the step's factor of training compute (samples). The last row (e.g. half the run -> the
+    whole run, a doubling) is the measured basis for what the next doubling would buy."""
     from .stats import difference
 
     sweep = sweep_table(rows, cfg, "training_time", level=level, training=training)
@@ -591,7 +609,8 @@ def training_doublings(rows: pd.DataFrame, cfg: ReportConfig, training: pd.DataF
         d = difference(at[at["eval"] == b.eval], at[at["eval"] == a.eval])
         if d is None:
             continue
-        recs.append({"from_min": a.value, "to_min": b.value, "ratio": b.value / a.value if a.value else float("nan"),
+        recs.append({"from_samples": a.value, "to_samples": b.value, "from_min": a.minutes, "to_min": b.minutes,
+                     "ratio": b.value / a.value if a.value else float("nan"),
                      "from_eval": a.eval, "to_eval": b.eval, "episodes": d.a.n, "from_rate": d.b.rate,
                      "to_rate": d.a.rate, "gain": d.diff, "ci_low": d.lo, "ci_high": d.hi})
     return pd.DataFrame(recs, columns=list(DOUBLING_COLUMNS))
