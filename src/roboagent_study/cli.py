@@ -13,6 +13,7 @@ import sys
 #: Sub-packages whose ``commands`` module registers sub-commands, in help order.
 COMMAND_MODULES = (
     "roboagent_study.sim.commands",
+    "roboagent_study.experts.commands",
     "roboagent_study.data.commands",
     "roboagent_study.training.commands",
     "roboagent_study.evaluation.commands",

@@ -29,3 +29,30 @@ def caption_sample_demonstration(task: str, instruction: str, steps: int, paper:
                       f"{d.get('steps_per_trajectory', '?')} steps per trajectory at {d.get('control_hz', '?')} Hz, "
                       f"views {', '.join(d.get('cameras') or [])}.",
                       f'"{instruction}": {steps} steps, scripted expert.')
+
+
+def caption_collect_failures(table: pd.DataFrame, flag: float, summary: Mapping[str, Any],
+                             notes: Mapping[str, str] | None = None) -> str:
+    """``table``: ``data.report.collect_attempts``; ``summary``: ``collect_summary.json``;
+    ``notes``: why a flagged task's expert fails where that is the scene's doing (task -> sentence)."""
+    attempts, failed = int(table["attempts"].sum()), int(table["failed"].sum())
+    flagged = table[table["flagged"]]
+    ours = (f"collect made {attempts} attempts over {len(table)} tasks and discarded {failed} "
+            f"({failed / attempts:.1%})" if attempts else "collect made no attempts")
+    if len(flagged):
+        ours += f"; above {flag:.0%}: " + ", ".join(
+            f"{r.task} ({int(r.failed)}/{int(r.attempts)}, {r.failure_rate:.0%})" for r in flagged.itertuples()) + "."
+    else:
+        ours += f"; no task's expert failed more than {flag:.0%} of its attempts."
+    for task in flagged["task"]:
+        if notes and task in notes:
+            ours += f" {task}: {notes[task]}"
+    skipped = int(summary.get("units_skipped_existing") or 0)
+    if skipped:
+        ours += (f" The counts are the last collect run's: it resumed and skipped {skipped} of "
+                 f"{summary.get('units', '?')} files already written.")
+    return _paragraph("Expert failures while collecting",
+                      "Per task, the share of collect's attempts whose scripted demonstration failed (and was "
+                      "replaced by another seed); failed / attempts beside each bar, tasks above the dashed line "
+                      "flagged.",
+                      "The paper's demonstrations are teleoperated; it reports no failure rate.", ours)

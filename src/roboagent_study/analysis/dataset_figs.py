@@ -47,3 +47,22 @@ def fig_sample_demonstration(frames: dict[str, np.ndarray], title: str = "", n_s
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     return fig
+
+
+def fig_collect_failures(table: pd.DataFrame, flag: float):
+    """Share of collect's attempts the expert failed, per task (``data.report.collect_attempts``),
+    the tasks above ``flag`` in red, ``flag`` as a dashed line."""
+    table = table.sort_values(["failure_rate", "task"], ascending=[True, False])
+    fig, ax = plt.subplots(figsize=(7, max(2.5, 0.2 * len(table) + 0.8)))
+    colours = ["#c44e52" if f else "#4c72b0" for f in table["flagged"]]
+    ax.barh(table["task"], 100 * table["failure_rate"], color=colours)
+    for y, (rate, failed, n) in enumerate(zip(table["failure_rate"], table["failed"], table["attempts"])):
+        ax.text(100 * rate + 0.4, y, f"{int(failed)}/{int(n)}", va="center", fontsize=7)
+    ax.axvline(100 * flag, color="#555555", ls="--", lw=1)
+    ax.set_xlabel("% of collect's attempts the expert failed")
+    ax.set_title("Expert failures while collecting")
+    ax.set_xlim(0, max(100 * table["failure_rate"].max() * 1.25, 100 * flag * 1.5))
+    ax.tick_params(axis="y", labelsize=7)
+    ax.spines[["top", "right"]].set_visible(False)
+    fig.tight_layout()
+    return fig

@@ -127,6 +127,12 @@ def demo_seed(task: str, scene: int, k: int, base: int) -> int:
     return zlib.crc32(f"{task}|{scene}|{k}|{base}".encode()) % TRAIN_SEED_LIMIT
 
 
+def attempt_seeds(unit: Unit, base: int, max_attempts: int) -> list[int]:
+    """The seeds a unit tries, in order, until ``unit.n_demos`` succeeded (the expert check
+    replays them: ``roboagent-study expert-check --level train``)."""
+    return [demo_seed(unit.task, unit.scene, k, base) for k in range(unit.n_demos * max_attempts)]
+
+
 # --- worker side ------------------------------------------------------------------------------
 _WORKER: dict = {}
 
@@ -217,10 +223,10 @@ def run_unit(unit: Unit, base_seed: int, max_attempts: int) -> dict:
     world = _WORKER["world"]
     task = get_task(unit.task)
     scene = TRAIN_SCENES[unit.scene - 1]
-    trials, failures, k = [], 0, 0
-    while len(trials) < unit.n_demos and k < unit.n_demos * max_attempts:
-        seed = demo_seed(unit.task, unit.scene, k, base_seed)
-        k += 1
+    trials, failures = [], 0
+    for seed in attempt_seeds(unit, base_seed, max_attempts):
+        if len(trials) == unit.n_demos:
+            break
         try:
             demo = record_demo(world, task, scene.name, seed, _WORKER["image_size"], _WORKER["depth"])
         except RuntimeError:   # an unreachable start state counts as a failed attempt

@@ -1,7 +1,9 @@
-"""Dataset statistics for the dataset report (notebook 01): computed from the files alone."""
+"""Dataset statistics for the dataset report (notebook 01): computed from the files alone, and the
+attempts collect made per task (from its ``collect_summary.json``)."""
 
 from __future__ import annotations
 
+import json
 from collections import Counter
 from pathlib import Path
 
@@ -49,3 +51,41 @@ def skill_distribution(summary: dict, skills_order) -> list[dict]:
     total = sum(summary["per_skill"].values())
     return [{"skill": s, "trajectories": summary["per_skill"].get(s, 0),
              "percent": 100.0 * summary["per_skill"].get(s, 0) / total} for s in skills_order]
+
+
+#: A task whose scripted expert failed more than this share of collect's attempts is flagged.
+EXPERT_FAILURE_FLAG = 0.10
+
+
+def read_collect_summary(root: str | Path) -> dict | None:
+    """``collect_summary.json`` of a collected folder (None where there is none: real data)."""
+    path = Path(root) / "collect_summary.json"
+    if not path.exists():
+        return None
+    return json.loads(path.read_text())
+
+
+def collect_attempts(collect_summary: dict, skill_of: dict | None = None,
+                     flag: float = EXPERT_FAILURE_FLAG) -> list[dict]:
+    """Per task, the attempts collect itself made: kept, failed, failure rate, flagged above ``flag``.
+
+    Reads only ``per_task`` (``{task: {kept, failed}}``) of ``collect_summary.json``: the counts of
+    the collect run that wrote it (a resumed run counts the units it ran, ``units_skipped_existing``
+    says how many it did not). Rows from the highest failure rate down, then by task.
+    """
+    per_task = collect_summary.get("per_task")
+    if not isinstance(per_task, dict):
+        raise ValueError(f"collect_summary has no per_task mapping of {{task: {{kept, failed}}}}: {per_task!r}")
+    rows = []
+    for task, d in per_task.items():
+        if not isinstance(d, dict) or not {"kept", "failed"} <= set(d):
+            raise ValueError(f"collect_summary per_task[{task!r}] lacks kept / failed: {d!r}")
+        kept, failed = int(d["kept"]), int(d["failed"])
+        attempts = kept + failed
+        rate = failed / attempts if attempts else 0.0
+        row = {"task": task, "attempts": attempts, "kept": kept, "failed": failed, "failure_rate": rate,
+               "flagged": rate > flag}
+        if skill_of is not None:
+            row = {"task": task, "skill": skill_of.get(task, "?"), **{k: v for k, v in row.items() if k != "task"}}
+        rows.append(row)
+    return sorted(rows, key=lambda r: (-r["failure_rate"], r["task"]))

@@ -17,6 +17,9 @@ from ..sim.tasks import Task
 from .base import ExpertContext, Grip, Hold, Move, Path
 
 CLOSED, OPEN = 1.0, 0.0
+#: The gripper command whose fingers part just wider than the teabag (3.4 cm): they fit inside the
+#: jar and the mug, where a fully open hand touches the walls.
+TEABAG_OPENING = 0.58
 UP = np.array([0.0, 0.0, 1.0])
 
 
@@ -80,7 +83,12 @@ def slide_drawer(ctx: ExpertContext, direction: int, close: bool) -> Iterator:
     side = handle + np.array([-0.012, -direction * (0.022 + 0.026 + 0.012), 0.0]) + _jit(ctx)
     yield from transit(ctx, side + UP * ctx.style.approach, yaw, CLOSED, speed=0.25)  # above the start
     yield Move(side, yaw, CLOSED, 0.12)                                # down beside the handle
-    yield Move(side + np.array([0, travel + direction * 0.004, 0]), yaw, CLOSED, 0.12)  # push
+    end = side + np.array([0, travel + direction * 0.004, 0])
+    yield Move(end, yaw, CLOSED, 0.12)                                 # push
+    # off the handle before rising: the fingers still press on it (the hand lags its target), and
+    # rising from there pushed a closed drawer 1.5 cm on past shut, open the other way (collect
+    # lost 9 of 110 Slide-Close attempts so)
+    yield Move(end - np.array([0, direction * 0.015, 0]), yaw, CLOSED, 0.1)   # back off the handle
     yield _lift_away(ctx, yaw, CLOSED, 0.08)                           # up and away
 
 
@@ -186,8 +194,12 @@ def carry_pose(ctx, obj, target_base, target_obj_yaw=None):
 
 
 def place(ctx: ExpertContext, obj: str, target_base: np.ndarray, drop: float = 0.006,
-          target_obj_yaw=None, approach_height: float = 0.06) -> Iterator:
-    """Carry the held object above ``target_base``, lower it, release, rise."""
+          target_obj_yaw=None, approach_height: float = 0.06, release: float = OPEN) -> Iterator:
+    """Carry the held object above ``target_base``, lower it, release, rise.
+
+    release: how far the fingers open to let go (OPEN, or part way where they are inside a
+    container: they open fully once they have risen out of it).
+    """
     pitch = GRASPS[obj][1]
     above, yaw = carry_pose(ctx, obj, target_base + UP * approach_height, target_obj_yaw)
     down = above - UP * (approach_height - drop)
@@ -197,8 +209,10 @@ def place(ctx: ExpertContext, obj: str, target_base: np.ndarray, drop: float = 0
     # a bowl held by its lug swings: carry it gently
     yield from transit(ctx, above, yaw, CLOSED, pitch, speed=0.13 if shape(obj) == "bowl" else 0.2)  # over the target
     yield Move(down, yaw, CLOSED, 0.08, pitch)                # lower until it touches
-    yield Grip(OPEN, 2)                                       # release
-    yield Move(down - _axis(yaw, pitch) * 0.06 + UP * 0.04, yaw, OPEN, 0.15, pitch)  # back off
+    yield Grip(release, 2)                                    # release
+    yield Move(down - _axis(yaw, pitch) * 0.06 + UP * 0.04, yaw, release, 0.15, pitch)  # back off
+    if release != OPEN:
+        yield Grip(OPEN, 2)                                   # open the hand, clear of everything
 
 
 def place_on_table(ctx, obj) -> Iterator:
@@ -228,9 +242,11 @@ def place_in_drawer(ctx, obj) -> Iterator:
 def place_in_mug(ctx, obj) -> Iterator:
     w = ctx.world
     rim = container_rim(w, "mug")
-    # let go just inside the mug's opening, so the teabag cannot bounce out
+    # let go just inside the mug's opening, so the teabag cannot bounce out; the fingertips are
+    # inside the mug then, and opened wide they wedged against its walls and lifted it out with
+    # the rising hand (a third of collect's attempts): they part only as wide as to take the teabag
     target = np.array([*w.obj_pos("mug")[:2], rim[2] - 0.015])
-    yield from place(ctx, obj, target, drop=0.0, approach_height=0.06)
+    yield from place(ctx, obj, target, drop=0.0, approach_height=0.06, release=TEABAG_OPENING)
 
 
 def cap(ctx: ExpertContext, lid: str, container: str) -> Iterator:
@@ -304,7 +320,7 @@ def plan_for(task: Task):
     if s == "Pick":
         if o == "teabag":
             # slowly into the jar: a fingertip that lags sideways lands on the small teabag
-            return lambda ctx: pick(ctx, o, lift=0.12, opening=0.58, final_speed=0.05)
+            return lambda ctx: pick(ctx, o, lift=0.12, opening=TEABAG_OPENING, final_speed=0.05)
         lift = 0.025 if task.name == "pick_bowl_oven" else 0.10   # under the oven top; clears 1 cm with sag
         return lambda ctx: pick(ctx, o, lift=lift)
     if s == "Uncap":
