@@ -42,6 +42,10 @@ def in_fixture(world: KitchenWorld, x: float, y: float, r: float) -> bool:
     toaster = world.fixture_pos("toaster")
     if box(cab[0] + 0.02, cab[1] + q / 2, DRAWER_HALF[0] + 0.03, DRAWER_HALF[1] + abs(q) / 2 + 0.01):
         return True
+    # the drawer's handle stands 2.6 cm further out in front: a lid set down there landed on it
+    handle, (hx, hy, _) = world.site_pos("drawer_handle"), world.model.geom_size[world.ids.geom("drawer_handle")]
+    if box(handle[0], handle[1], hx + 0.01, hy + 0.01):
+        return True
     # the oven is tall: keep the hand (10 cm either side of the fingers) clear of it too
     if box(oven[0], oven[1], OVEN_HALF[0] + 0.08, OVEN_HALF[1] + 0.08):
         return True

@@ -26,6 +26,9 @@ OBJECT_REST_SPIN = 1.0
 #: experts let go 0-1 cm above the goal; a drop from carrying height or a throw is further.
 RELEASE_DROP = 0.03
 RELEASE_SLIDE = 0.03
+#: ... and at most this far below where it rests (m): one let go lower than it ends up was
+#: tossed or knocked up onto its goal, not set down (the experts let go at most 2.4 mm below it).
+RELEASE_RISE = 0.01
 #: A hand that set an object down on the open table has withdrawn: no finger touches it and
 #: the hand is this much higher above it (m) than when it held it (the experts rise 10 cm).
 HAND_CLEAR = 0.03
@@ -67,11 +70,15 @@ def picked(obj: str, lift: float = LIFT):
 
 
 def track_release(obj: str):
-    """Task update: where ``obj`` was at the last step the fingers held it (where it was let go),
-    and how high above it the hand was then (``grip_height``)."""
+    """Task update: where ``obj`` was at the last step the fingers held it (``held_at``: where it
+    was let go), how high above it the hand was then (``grip_height``), and where it was at the
+    last step a finger touched it (``touched_at``: held, or pushed after it was let go)."""
     def update(world: KitchenWorld, state: dict) -> None:
+        if not world.touched_by_hand(obj):
+            return
+        p = world.obj_pos(obj)
+        state.setdefault("touched_at", {})[obj] = p.tolist()
         if world.held(obj):
-            p = world.obj_pos(obj)
             state.setdefault("held_at", {})[obj] = p.tolist()
             state.setdefault("grip_height", {})[obj] = float(world.ee_pos[2] - p[2])
     return update
@@ -83,16 +90,23 @@ def released(world, obj) -> bool:
             and world.obj_spin(obj) < OBJECT_REST_SPIN)
 
 
-def let_down(world, state, obj: str, drop: float = RELEASE_DROP, slide: float = RELEASE_SLIDE) -> bool:
-    """Released and at rest where the hand let it go: set down, not dropped from height or thrown.
+def let_down(world, state, obj: str, drop: float = RELEASE_DROP, slide: float = RELEASE_SLIDE,
+             rise: float = RELEASE_RISE, pushed: bool = False) -> bool:
+    """Released and at rest where the hand let it go: set down, not dropped from height, thrown,
+    or tossed up onto its goal.
 
-    Needs ``track_release(obj)`` as the task's update (an object never held was never placed).
+    The hand let go at most ``drop`` above and ``rise`` below the height the object rests at, and
+    it rests within ``slide`` sideways of where it was let go (``pushed``: of where a finger last
+    touched it, so the hand may have pushed it along after letting go, but nothing flung or
+    shoved it on from there). Needs ``track_release(obj)`` as the task's update (an object never
+    held was never placed).
     """
     held_at = state.get("held_at", {}).get(obj)
     if held_at is None or not released(world, obj):
         return False
     held_at, p = np.asarray(held_at), world.obj_pos(obj)
-    return held_at[2] - p[2] < drop and float(np.hypot(*(held_at[:2] - p[:2]))) < slide
+    last = np.asarray(state.get("touched_at", {}).get(obj, held_at)) if pushed else held_at
+    return -rise < held_at[2] - p[2] < drop and float(np.hypot(*(last[:2] - p[:2]))) < slide
 
 
 def withdrawn(world, state, obj: str) -> bool:
@@ -133,9 +147,11 @@ def in_drawer(obj: str):
 
 def in_oven(obj: str, points: tuple[str, ...], slid: bool = False):
     """The object's reference points are all inside the cavity, and it was set down on the tray
-    (``slid``: or let go low and pushed along the tray, as Slide-in does; never dropped)."""
+    (``slid``: or let go low and pushed in along the tray by the hand, as a Slide-in may be; never
+    dropped, and never let go outside and flung or shoved in: it rests where the hand last
+    touched it)."""
     def ok(world, state):
-        if not let_down(world, state, obj, slide=np.inf if slid else RELEASE_SLIDE):
+        if not let_down(world, state, obj, pushed=slid):
             return False
         return all(inside_oven_xy(world, world.site_pos(s), margin=0.005) for s in points) and \
             oven_frame(world, world.obj_pos(obj))[2] < OVEN_TRAY_Z + 0.02
@@ -169,7 +185,9 @@ def lid_off(lid: str, container: str):
 
 
 def in_container(obj: str, container: str, inner_half: float):
-    """At rest inside the container, let go inside its opening (not tossed in from above)."""
+    """At rest inside the container, let go inside its opening (not tossed in from above, nor
+    let go outside it and flung in). Put in, not set down: it falls from the opening to the
+    container's floor, so the release height is bounded by the rim, not by where it rests."""
     def ok(world, state):
         p, c = world.obj_pos(obj), world.obj_pos(container)
         rim = container_rim(world, container)
