@@ -160,3 +160,23 @@ def test_a_set_down_among_the_fixtures_is_not_on_the_table(world):
     _set_down(world, task, state, np.array([0.61, -0.05, 0.0]))
     assert world.touching_geom(task.obj, "table") and not world.held(task.obj)
     assert not _withdraw(world, task, state)
+
+
+def test_the_release_height_test_is_two_sided(world):
+    """Let go within RELEASE_DROP above and RELEASE_RISE below where it rests: an object let go
+    lower than it ends up (tossed up onto its goal) was not set down either (issue 29)."""
+    from roboagent_study.sim.success import RELEASE_DROP, RELEASE_RISE, let_down
+
+    task = get_task("place_butter_table")
+    sample_episode(world, task, "L1", np.random.default_rng(0))
+    world.reset_robot(world.qp_arm, gripper=0.0)
+    world.place("butter", (0.40, -0.05, 0.0), 0.0)
+    world.step(40)
+    rest = world.obj_pos("butter")
+    assert not world.touched_by_hand("butter") and world.obj_speed("butter") < 0.01
+
+    def let_go_at(dz):
+        return let_down(world, {"held_at": {"butter": (rest + [0, 0, dz]).tolist()}}, "butter")
+    assert let_go_at(0.0) and let_go_at(RELEASE_DROP - 0.005) and let_go_at(-RELEASE_RISE + 0.005)
+    assert not let_go_at(RELEASE_DROP + 0.005), "dropped from above"
+    assert not let_go_at(-RELEASE_RISE - 0.005), "let go below where it rests: tossed up onto it"

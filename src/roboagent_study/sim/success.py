@@ -27,8 +27,10 @@ OBJECT_REST_SPIN = 1.0
 RELEASE_DROP = 0.03
 RELEASE_SLIDE = 0.03
 #: ... and at most this far below where it rests (m): one let go lower than it ends up was
-#: tossed or knocked up onto its goal, not set down (the experts let go at most 2.4 mm below it).
-RELEASE_RISE = 0.01
+#: tossed or knocked up onto its goal, not set down. The experts let go at most 2.4 mm below it;
+#: a block of butter the withdrawing hand tipped onto its side rests 1.4 cm higher (its origin
+#: is not its lowest point), and a place is "whichever side down".
+RELEASE_RISE = 0.02
 #: A hand that set an object down on the open table has withdrawn: no finger touches it and
 #: the hand is this much higher above it (m) than when it held it (the experts rise 10 cm).
 HAND_CLEAR = 0.03
