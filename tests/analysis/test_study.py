@@ -418,3 +418,15 @@ def test_what_each_doubling_of_training_bought_is_paired_on_common_episodes():
     assert report.target_lines(main, t, ReportConfig.from_dict(REPORT)) == []
     with pytest.raises(ValueError, match=r"report.target_success must be a success rate in \(0, 1\]"):
         ReportConfig.from_dict({**REPORT, "target_success": 60})
+
+
+def test_the_universal_table_reads_the_final_weights_while_comparisons_read_the_budget_snapshot():
+    cfg = ReportConfig.from_dict({**REPORT, "roles": {"mt_act": "mt_act_budget"}})
+    assert cfg.roles["mt_act"] == "mt_act_budget" and cfg.roles["universal"] == "mt_act"
+    task = ACTIVITIES["heat_soup"][0]
+    rows = frame(episodes("mt_act_budget", "L1", task, 2), episodes("mt_act", "L1", task, 9))
+    table = study.universal_per_task(rows, cfg, paper_numbers()["universal_per_task"])
+    row = table[table["task"] == task].iloc[0]
+    assert (row["successes"], row["n"]) == (9, 10)
+    with pytest.raises(ValueError, match=r"report.roles has unknown roles \['mt_act_final'\]"):
+        ReportConfig.from_dict({**REPORT, "roles": {"mt_act_final": "mt_act"}})

@@ -745,7 +745,7 @@ def _universal_table(e, cfg, values):
     table = e.tables["universal_per_task"]
     done = table[table["n"] > 0].drop_duplicates("task") if len(table) else table
     if done.empty:
-        res.measured.append(f"{cfg.roles['mt_act']} at L1: {NOT_EVALUATED}")
+        res.measured.append(f"{cfg.roles['universal']} at L1: {NOT_EVALUATED}")
         res.check("(a) does well on most tasks", NOT_EVALUATED)
         res.check("(b) Pick Tea and Pick Lid are among the hardest", NOT_EVALUATED)
         return res

@@ -14,7 +14,7 @@ from .generations import MODES as GENERATION_MODES
 
 #: Which main evaluation plays which method in the claims (``ReportConfig.roles``).
 DEFAULT_ROLES = {"mt_act": "mt_act", "mt_act_noaug": "mt_act_noaug", "vil": "vil", "cacti": "cacti",
-                 "rt1": "rt1", "bet": "bet"}
+                 "rt1": "rt1", "bet": "bet", "universal": "mt_act"}
 PLASTICITY_KEYS = ("finetuned", "single_task", "activities_before", "activities_after", "original_before",
                    "original_after", "new_task")
 HEAT_SOUP_KEYS = ("single_task", "single_activity", "universal")
@@ -61,7 +61,11 @@ class ReportConfig:
         (beyond the paper).
     roles: role -> eval for the claims' named methods (default ``DEFAULT_ROLES``: each role is
         the eval of the same name); a role whose eval is absent makes its checks "not evaluated".
-    target_success: the study's own goal for the universal policy (role ``mt_act``) at L1, a
+        ``mt_act`` is MT-ACT in the equal-budget comparisons (its weights at the main budget when it
+        trains on past it, ``train_to``); ``universal`` is the final universal policy (the per-task
+        table and the target), by default the same eval.
+        Unknown roles are refused.
+    target_success: the study's own goal for the universal policy (role ``universal``) at L1, a
         rate in (0, 1] (not a paper number): the report says whether its interval clears it and
         what the last doubling of training bought (``study.training_doublings``); None: no target.
     time_budget_min: the whole study's time budget at this scale (minutes), which the report
@@ -154,7 +158,11 @@ class ReportConfig:
             raise TypeError(f"report.hyperparameter_runs must be a list, got {self.hyperparameter_runs!r}")
         self.hyperparameter_runs = [str(r) for r in self.hyperparameter_runs or []]
         roles = dict(DEFAULT_ROLES)
-        roles.update({str(k): str(v) for k, v in dict(self.roles or {}).items()})
+        given = {str(k): str(v) for k, v in dict(self.roles or {}).items()}
+        bad = sorted(set(given) - set(DEFAULT_ROLES))
+        if bad:
+            raise ValueError(f"report.roles has unknown roles {bad}; valid: {sorted(DEFAULT_ROLES)}")
+        roles.update(given)
         self.roles = roles
 
     @classmethod

@@ -126,7 +126,7 @@ def target_lines(main: pd.DataFrame | None, doublings: pd.DataFrame | None, cfg:
     what the last step of the training-time sweep bought, the measured basis for the next."""
     if cfg.target_success is None:
         return []
-    target, ev = float(cfg.target_success), cfg.roles["mt_act"]
+    target, ev = float(cfg.target_success), cfg.roles["universal"]
     L = ["## The universal policy against the study's target", ""]
     row = main[(main["eval"] == ev) & (main["level"] == level)] if main is not None and len(main) else pd.DataFrame()
     if row.empty or not int(row.iloc[0]["n"]):

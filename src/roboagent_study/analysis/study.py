@@ -523,7 +523,7 @@ def universal_per_task(rows: pd.DataFrame, cfg: ReportConfig, paper_table: Mappi
     """The universal policy's L1 success on every task of every activity, beside the paper's
     per-task table (``paper_numbers.yaml`` ``universal_per_task``, percent). The paper's task
     names are matched to ours by their position in ``ACTIVITIES`` (the same order)."""
-    ev = cfg.roles["mt_act"]
+    ev = cfg.roles["universal"]
     df = select_rows(rows, [ev], [level])
     rates = metrics.task_table(df, by=("eval",)).set_index("task") if len(df) else pd.DataFrame()
     recs = []
