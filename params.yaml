@@ -170,12 +170,15 @@ task_sets:
 # or `minutes` (wall time on this machine). The report tables each run's samples, epochs, steps and
 # minutes and flags a group whose runs did not get the same.
 budgets:
-  # MT-ACT trained ~110 samples/s on the 2 cores with the real data in the committed study (bf16, batch 32):
-  # 20k samples (625 steps) were ~3 min a run (VIL / CACTI ~1, RT-1 / BeT ~4-4.5); the study's stage times
-  # are in results/tables/run_times.md. 20k, not 30k: sized for one 180-minute sitting on a new machine at
-  # the earlier ~44 samples/s (the whole study then summed 84.5 min of stages)
-  main: {samples: 20000}
-  ablation: {samples: 8000}      # ~3 min of MT-ACT on the 8 ablation tasks (250 steps)
+  # Sized for a 120-150 minute `make repro` on 2 cores with native bf16 (a Xeon with AMX, an AMD EPYC with
+  # AVX-512 BF16: MT-ACT ~100 samples/s; an EPYC without AVX-512 trains ~3x slower, see the README). The
+  # main comparisons at 30k samples (1.5x the last generation's 20k; RT-1 / BeT ~6-7 min a run there, VIL /
+  # CACTI ~1.5), while MT-ACT trains on to `train_to` (runs.mt_act): the study's time goes to the
+  # universal policy first (issue 31); the stage times are in results/tables/run_times.md
+  main: {samples: 30000}
+  # 16k samples on the 8 ablation tasks (2k a task; the lever comparison of results/benchmarks/levers.json
+  # measured 68-71% L1 at 24k there, the last generation 8k: 10-15%)
+  ablation: {samples: 16000}
   heat_soup: {samples: 4800}     # single-task ACT per task and the one policy for the activity (150 steps)
   plasticity: {samples: 4800}    # fine-tuning vs the new task's single-task policy (150 steps)
 
@@ -184,11 +187,15 @@ budgets:
 # trains one run per seed (the first in runs/<run>, the others in runs/<run>/seed<k>; evaluate
 # them with an eval of `checkpoint: seed<k>/best.pt` and list them in `report.seeds`).
 runs:
-  # the universal policy; its snapshots (the training-time sweep: 1 -> 2 -> ~3 min) must
-  # fall inside its run. MT-ACT's learning rate: 5e-4 against the trainer's 2e-4 and stem_maxpool off, each
-  # trained 9 min side by side on the 8 ablation tasks' demonstrations: L1 18/40 against 4/40 and 0/40
-  # (notes in results/benchmarks/NOTE.md); every MT-ACT and single-task ACT run takes it (&act_trainer)
-  mt_act: {policy: mt_act, budget: main, trainer: {lr: 5.0e-4, snapshot_minutes: [1, 2]}}
+  # the universal policy: it trains on past the main budget to `train_to` (150k samples, ~25 min at ~100
+  # samples/s) and keeps budget.pt, its weights at the main budget, which the equal-budget comparisons
+  # evaluate (evals.mt_act_budget); its snapshots by samples seen (15k, 60k) with budget.pt and the final
+  # weights are the training-time sweep (report.training_time), the same run's weights at 4 points.
+  # MT-ACT's learning rate: 5e-4 against the trainer's 2e-4 and stem_maxpool off, each trained 9 min side by
+  # side on the 8 ablation tasks' demonstrations: L1 18/40 against 4/40 and 0/40 (notes in
+  # results/benchmarks/NOTE.md); every MT-ACT and single-task ACT run takes it (&act_trainer)
+  mt_act: {policy: mt_act, budget: main, train_to: {samples: 150000},
+           trainer: {lr: 5.0e-4, snapshot_samples: [15000, 60000]}}
   mt_act_noaug: {policy: mt_act, budget: main, data: {augmented_copies: 0}, trainer: &act_trainer {lr: 5.0e-4}}
   # baselines (paper: VIL and RT-1 without augmentation, CACTI with its scene augmentations)
   vil: {policy: vil, budget: main, data: {augmented_copies: 0}, trainer: {lr: 3.0e-4}}
@@ -271,7 +278,10 @@ evaluation:
 # depend on the task, level and episode only), so the report pairs them. Main comparisons: L1 on
 # all 38 tasks, L2 on `l2_main` (19 tasks, all 12 skills; ~10 min more than the 8 ablation tasks).
 evals:
-  mt_act: {run: mt_act, tasks_by_level: &main_l2 {L2: [$l2_main]}}
+  # MT-ACT at the main budget (budget.pt of its run) in the equal-budget comparisons (report.roles.mt_act),
+  # and its final weights, the universal policy, on the 38 tasks at L1 (the per-task table, the target)
+  mt_act_budget: {run: mt_act, checkpoint: budget.pt, tasks_by_level: &main_l2 {L2: [$l2_main]}}
+  mt_act: {run: mt_act, levels: [L1]}
   mt_act_noaug: {run: mt_act_noaug, tasks_by_level: {<<: *main_l2}}
   # the baselines on the first 3 of MT-ACT's 10 episodes of every task (the study's time budget; their L1
   # gaps to MT-ACT were 25 points and more, which 114 episodes detect): the comparisons pair them on those
@@ -279,9 +289,10 @@ evals:
   cacti: {run: cacti, tasks_by_level: {<<: *main_l2}, episodes: 3}
   rt1: {run: rt1, tasks_by_level: {<<: *main_l2}, episodes: 3}
   bet: {run: bet, tasks_by_level: {<<: *main_l2}, episodes: 3}
-  # success against training time: the universal policy's weights after 1 and 2 of its ~3 minutes
-  mt_act_1min: {run: mt_act, checkpoint: snapshot_1min.pt, levels: [L1], episodes: 3, videos_per_level: 0}
-  mt_act_2min: {run: mt_act, checkpoint: snapshot_2min.pt, levels: [L1], episodes: 3, videos_per_level: 0}
+  # success against training: the universal policy's weights at 15k and 60k samples seen (with budget.pt
+  # at 30k and the final 150k: report.training_time), on the first 3 of its 10 episodes of every task
+  mt_act_15k: {run: mt_act, checkpoint: snapshot_15000samples.pt, levels: [L1], episodes: 3, videos_per_level: 0}
+  mt_act_60k: {run: mt_act, checkpoint: snapshot_60000samples.pt, levels: [L1], episodes: 3, videos_per_level: 0}
   mt_act_robustness: {run: mt_act, levels: [L1], tasks: [$heat_soup], episodes: 5,
                       conditions: [none, blocked_1, blocked_2, blocked_3, perturbed], videos_per_level: 1}
   mt_act_activities: {run: mt_act, levels: [L1], tasks: [], activities: all, episodes: 5, videos_per_level: 1}
@@ -320,7 +331,11 @@ audit:
 # The figures, tables and REPORT.md (notebooks/03_training.py to 07_report.py): which evaluation plays which role.
 report:
   out: results
-  main: {mt_act: MT-ACT, mt_act_noaug: MT-ACT (no aug), vil: VIL, cacti: CACTI-like, rt1: RT-1-like, bet: BeT-like}
+  main: {mt_act_budget: MT-ACT, mt_act_noaug: MT-ACT (no aug), vil: VIL, cacti: CACTI-like, rt1: RT-1-like,
+         bet: BeT-like}
+  # the claims' MT-ACT: at the main budget, as every method it is compared with; the universal policy (the
+  # per-task table, the target) is its final weights
+  roles: {mt_act: mt_act_budget, universal: mt_act}
   ablations:
     film: {FiLM: abl_base, concat: abl_film_off}
     chunk_size: {10: abl_chunk10, 20: abl_base, 40: abl_chunk40}
@@ -335,7 +350,7 @@ report:
   hyperparameter_runs: [mt_act, rt1]
   # minutes -> eval (L1); final: the run's measured minutes. Keys are strings: DVC sorts a params
   # section's keys, and numbers and words do not sort together.
-  training_time: {"1": mt_act_1min, "2": mt_act_2min, final: mt_act}
+  training_time: {"15000": mt_act_15k, "30000": mt_act_budget, "60000": mt_act_60k, final: mt_act}
   data_size: {}               # trajectory fraction -> eval (L1); the data-size runs are off by default (runs)
   time_budget_min: 180        # the issue's budget for the whole default study on 2 cores
   target_success: 0.6         # the study's goal for MT-ACT at L1 on this machine (not a paper number)
@@ -363,7 +378,7 @@ profiles:
     budgets: {main: {samples: 48}, ablation: {samples: 48}, heat_soup: {samples: 48}, plasticity: {samples: 48}}
     training_data: {val_fraction: 0.2}
     runs:
-      mt_act: {trainer: {snapshot_minutes: [1.0e-6, 2.0e-6]}}   # due at once: the snapshot evals run too
+      mt_act: {train_to: {samples: 96}, trainer: {snapshot_samples: [16, 64]}}   # the snapshot evals run too
     report: {time_budget_min: 10}
     audit: {tasks: [slide_open_drawer_l2r, pick_butter_drawer, flap_open_oven], levels: [L1], horizon: 8,
             episodes: {random: 1}, workers: 1}
@@ -388,8 +403,8 @@ profiles:
       abl_aug1: {<<: *smoke_abl}
       abl_frac25: {episodes: 1}     # the optional data-size runs (see runs)
       abl_frac50: {episodes: 1}
-      mt_act_1min: {episodes: 1, checkpoint: snapshot_1e-06min.pt}
-      mt_act_2min: {episodes: 1, checkpoint: snapshot_2e-06min.pt}
+      mt_act_15k: {episodes: 1, checkpoint: snapshot_16samples.pt}
+      mt_act_60k: {episodes: 1, checkpoint: snapshot_64samples.pt}
     policies:
       mt_act: {image_hw: [40, 72], backbone_widths: [8, 8, 16, 16], dim_model: 32, dim_feedforward: 64,
                n_heads: 2, n_encoder_layers: 1, n_decoder_layers: 1, n_vae_encoder_layers: 1}
@@ -443,7 +458,9 @@ profiles:
     # for BeT, which the paper searched over the same grid. Only the runs that set their own learning rate,
     # warm-up or batch are listed (tests/test_profiles.py checks every run's rate and batch at this scale).
     runs:
-      mt_act: {trainer: &paper_act {lr: 1.0e-5, batch_size: 8, warmup_steps: 0}}
+      # the universal policy is the paper's: 2,000 epochs, its budget.pt the same weights (train_to = budget)
+      mt_act: {train_to: {samples: null, trajectory_epochs: 2000}, trainer: &paper_act {lr: 1.0e-5, batch_size: 8,
+                                                                                      warmup_steps: 0}}
       mt_act_noaug: {trainer: {<<: *paper_act}}
       vil: {trainer: {<<: *paper_act}}
       cacti: {trainer: {<<: *paper_act}}

@@ -20,7 +20,7 @@ PARAMS = Path(__file__).resolve().parents[1] / "params.yaml"
 EDITS = [
     "runs.abl_base.trainer.lr=1.0e-3", "runs.abl_film_off.trainer.lr=1.0e-3", "runs.abl_aug1.trainer.lr=7.0e-4",
     "runs.abl_base.data.tasks=[cap_jar]", "runs.abl_chunk40.params.chunk_size=30", "runs.abl_aug0.budget=main",
-    "evals.mt_act.tasks_by_level.L2=[cap_jar]", "evals.vil.tasks_by_level.L2=[cap_jar]",
+    "evals.mt_act_budget.tasks_by_level.L2=[cap_jar]", "evals.vil.tasks_by_level.L2=[cap_jar]",
     "evals.abl_film_off.levels=[L2]", "evals.abl_base.episodes=2",
     "profiles.paper.runs.vil.trainer.lr=1.0e-3", "profiles.paper.runs.cacti.trainer.lr=1.0e-3",
     "profiles.paper.runs.abl_aug1.trainer.batch_size=4", "profiles.paper.runs.bet.trainer.lr=1.0e-3",

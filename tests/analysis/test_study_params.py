@@ -37,11 +37,25 @@ def test_every_comparison_group_trains_under_one_budget(params):
         names = {_run(params, ev) for ev in evals}
         budgets = {runs[r].get("budget") for r in names}
         assert len(budgets) == 1 and None not in budgets, (group, {r: runs[r].get("budget") for r in names})
-        # and what the trainer gets agrees: the same stopping rule for every run of the group
-        stops = {(t["max_steps"] and t["max_steps"] * t["batch_size"], t["time_budget_min"],
-                  t["epochs"] if t["max_steps"] is None and t["time_budget_min"] is None else None)
-                 for t in (config_from_params(params, r)["trainer"] for r in names)}
+        # and what the trainer gets agrees: the same stopping rule for every run of the group (a run that
+        # trains on past its budget, train_to, is compared at its budget.pt: the budget snapshot's rule)
+        def stop(t):  # (measure, value) of where the compared weights were taken
+            snap = t.get("budget_snapshot")
+            if snap and "samples" in snap:  # kept once the samples seen pass it: at the step that does
+                return ("samples", -(-int(snap["samples"]) // t["batch_size"]) * t["batch_size"])
+            if snap:
+                ((measure, value),) = snap.items()
+                return (measure, float(value))
+            if t["max_steps"]:
+                return ("samples", t["max_steps"] * t["batch_size"])
+            if t.get("max_trajectory_epochs"):
+                return ("trajectory_epochs", float(t["max_trajectory_epochs"]))
+            return ("minutes", t["time_budget_min"]) if t["time_budget_min"] else ("epochs", t["epochs"])
+        stops = {stop(config_from_params(params, r)["trainer"]) for r in names}
         assert len(stops) == 1, (group, stops)
+        for ev in evals:  # a run trained past its budget enters the group at its budget.pt
+            if config_from_params(params, _run(params, ev))["trainer"].get("budget_snapshot"):
+                assert params["evals"][ev].get("checkpoint") == "budget.pt", (group, ev)
 
 
 def _episodes(params, ev) -> int:
@@ -53,10 +67,10 @@ def test_the_main_methods_are_evaluated_on_the_same_tasks(params):
     plays the first of the universal policy's, so every comparison pairs on common episodes."""
     main = params["report"]["main"]
     specs = [params["evals"][ev] for ev in main]
-    keys = {repr({k: v for k, v in s.items() if k not in ("run", "episodes")}) for s in specs}
+    keys = {repr({k: v for k, v in s.items() if k not in ("run", "episodes", "checkpoint")}) for s in specs}
     assert len(keys) == 1, keys
     counts = {ev: _episodes(params, ev) for ev in main}
-    universal = counts[params["report"]["heat_soup"]["universal"]]
+    universal = counts[(params["report"].get("roles") or {}).get("mt_act", "mt_act")]
     assert all(n <= universal for n in counts.values()), counts
     if params["scale"] != "default":  # the paper's and the smoke's: every method on every episode
         assert len(set(counts.values())) == 1, counts
@@ -77,7 +91,8 @@ def test_fewer_episodes_are_the_first_of_more():
 
 def test_main_l2_covers_half_the_training_tasks_and_every_skill():
     params = load_params(PARAMS_FILE, "default")
-    l2 = expand_task_sets(params["evals"]["mt_act"]["tasks_by_level"]["L2"], params["task_sets"], builtin_task_sets())
+    l2 = expand_task_sets(params["evals"]["mt_act_budget"]["tasks_by_level"]["L2"], params["task_sets"],
+                          builtin_task_sets())
     train = [t for t, spec in TASKS.items() if spec.split == "train"]
     assert set(l2) <= set(train) and len(set(l2)) >= len(train) / 2
     assert {TASKS[t].skill for t in l2} == {TASKS[t].skill for t in train}
