@@ -223,8 +223,9 @@ stages:
     foreach: ${runs}
     do:
       cmd: >-
-        roboagent-study train --from-params ${key} --run-dir runs/${key} --continue
-        && roboagent-study train-summary ${key} --metrics runs/${key}/metrics.csv --out results/training
+        roboagent-study train --from-params ${key} --run-dir runs/${key} --timings runs/timings/${key} --continue
+        && roboagent-study train-summary ${key} --metrics runs/${key}/metrics.csv --timings runs/timings/${key}
+        --out results/training
       deps:
         - build/params/train/${key}.json
         - data/roboset_sim
@@ -239,12 +240,17 @@ stages:
       outs:
         - runs/${key}:
             persist: true       # a killed stage continues from its last.pt (train --continue: same config,
-                                # code and data, else it starts over)
+                                # code and data, else it starts over); no wall clock in it: the eval stages
+                                # depend on it, and the same run trained again is the same bytes
+        - runs/timings/${key}:  # the run's wall clock (timings.csv, train.log, clock.json): no stage's dep
+            persist: true
         - results/training/${key}_metrics.csv:
             cache: false
-        - results/training/${key}_run.json:   # machine, threads, precision, epochs, snapshots (not a metric)
+        - results/training/${key}_run.json:   # machine, threads, precision, steps, epochs, snapshots (not a metric)
             cache: false
-      metrics:                  # final validation loss, samples seen, steps, wall seconds
+        - results/timings/train_${key}.json:   # wall seconds, samples/s, snapshots' wall time: no stage's dep
+            cache: false
+      metrics:                  # final validation loss, samples seen (deterministic: no times)
         - results/training/${key}_summary.json:
             cache: false
 
@@ -252,8 +258,9 @@ stages:
     foreach: ${plasticity_runs}
     do:
       cmd: >-
-        roboagent-study train --from-params ${key} --run-dir runs/${key} --continue
-        && roboagent-study train-summary ${key} --metrics runs/${key}/metrics.csv --out results/training
+        roboagent-study train --from-params ${key} --run-dir runs/${key} --timings runs/timings/${key} --continue
+        && roboagent-study train-summary ${key} --metrics runs/${key}/metrics.csv --timings runs/timings/${key}
+        --out results/training
       deps:
         - build/params/train_plasticity/${key}.json
         - data/plasticity
@@ -268,12 +275,17 @@ stages:
       outs:
         - runs/${key}:
             persist: true       # a killed stage continues from its last.pt (train --continue: same config,
-                                # code and data, else it starts over)
+                                # code and data, else it starts over); no wall clock in it: the eval stages
+                                # depend on it, and the same run trained again is the same bytes
+        - runs/timings/${key}:  # the run's wall clock (timings.csv, train.log, clock.json): no stage's dep
+            persist: true
         - results/training/${key}_metrics.csv:
             cache: false
-        - results/training/${key}_run.json:   # machine, threads, precision, epochs, snapshots (not a metric)
+        - results/training/${key}_run.json:   # machine, threads, precision, steps, epochs, snapshots (not a metric)
             cache: false
-      metrics:                  # final validation loss, samples seen, steps, wall seconds
+        - results/timings/train_${key}.json:   # wall seconds, samples/s, snapshots' wall time: no stage's dep
+            cache: false
+      metrics:                  # final validation loss, samples seen (deterministic: no times)
         - results/training/${key}_summary.json:
             cache: false
 
@@ -281,8 +293,9 @@ stages:
     foreach: ${finetune_runs}
     do:
       cmd: >-
-        roboagent-study train --from-params ${key} --run-dir runs/${key} --continue
-        && roboagent-study train-summary ${key} --metrics runs/${key}/metrics.csv --out results/training
+        roboagent-study train --from-params ${key} --run-dir runs/${key} --timings runs/timings/${key} --continue
+        && roboagent-study train-summary ${key} --metrics runs/${key}/metrics.csv --timings runs/timings/${key}
+        --out results/training
       deps:
         - build/params/finetune/${key}.json
         - runs/${item.init_from}
@@ -300,12 +313,17 @@ stages:
       outs:
         - runs/${key}:
             persist: true       # a killed stage continues from its last.pt (train --continue: same config,
-                                # code and data, else it starts over)
+                                # code and data, else it starts over); no wall clock in it: the eval stages
+                                # depend on it, and the same run trained again is the same bytes
+        - runs/timings/${key}:  # the run's wall clock (timings.csv, train.log, clock.json): no stage's dep
+            persist: true
         - results/training/${key}_metrics.csv:
             cache: false
-        - results/training/${key}_run.json:   # machine, threads, precision, epochs, snapshots (not a metric)
+        - results/training/${key}_run.json:   # machine, threads, precision, steps, epochs, snapshots (not a metric)
             cache: false
-      metrics:                  # final validation loss, samples seen, steps, wall seconds
+        - results/timings/train_${key}.json:   # wall seconds, samples/s, snapshots' wall time: no stage's dep
+            cache: false
+      metrics:                  # final validation loss, samples seen (deterministic: no times)
         - results/training/${key}_summary.json:
             cache: false
 
@@ -314,7 +332,7 @@ stages:
     do:
       # --continue: a killed stage keeps its finished episodes (persist) and runs the rest; rows of another
       # checkpoint, config or code are deleted first
-      cmd: roboagent-study evaluate --from-params ${key} --continue
+      cmd: roboagent-study evaluate --from-params ${key} --continue --timings results/timings/eval_${key}.json
       deps:
         - build/params/eval/${key}.json
         - runs/${item.run}
@@ -331,8 +349,8 @@ stages:
         - results/evaluation/${key}/episodes.csv:
             cache: false
             persist: true
-        - results/evaluation/${key}/timing.json:
-            cache: false
+        - results/timings/eval_${key}.json:   # where this call's time went: no stage's dep (the notebooks
+            cache: false                       # depend on results/evaluation, whose files hold no time)
         - results/evaluation/${key}/eval_config.json:   # what the rows are of (resume checks it)
             cache: false
             persist: true
@@ -364,9 +382,11 @@ stages:
             cache: false
         - results/search/${key}.json:
             cache: false
+        - results/timings/search_${key}.json:   # the grid's wall times: no stage's dep
+            cache: false
 
   audit:                        # does each task need the policy? (hold / random / expert stand-ins)
-    cmd: roboagent-study audit --from-params --quiet
+    cmd: roboagent-study audit --from-params --quiet --timings results/timings/audit
     deps:
       - build/params/audit.json
       - src/roboagent_study/__init__.py
@@ -380,6 +400,8 @@ stages:
       - src/roboagent_study/evaluation
     outs:
       - results/audit:
+          cache: false
+      - results/timings/audit:  # each folder's times: no stage's dep
           cache: false
 
   training_report:                 # notebooks/03_training.py

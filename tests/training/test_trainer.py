@@ -6,7 +6,7 @@ import torch
 
 from roboagent_study.training.checkpoint import load_checkpoint, load_policy
 from roboagent_study.training.synthetic import SyntheticChunkDataset
-from roboagent_study.training.trainer import METRIC_COLUMNS, Trainer, TrainerConfig
+from roboagent_study.training.trainer import CLOCK, METRIC_COLUMNS, TIMINGS, Trainer, TrainerConfig, read_clock
 
 
 def _rows(run_dir):
@@ -16,18 +16,28 @@ def _rows(run_dir):
 
 def test_trains_and_writes_checkpoints_and_metrics(make_tiny_policy, datasets, tiny_trainer_config, tmp_path):
     train, val = datasets
-    result = Trainer(make_tiny_policy(), train, val, tiny_trainer_config(epochs=2), tmp_path).fit()
+    run, clock = tmp_path / "run", tmp_path / "timings"
+    result = Trainer(make_tiny_policy(), train, val, tiny_trainer_config(epochs=2), run, timings_dir=clock).fit()
     assert result.stop_reason == "epochs" and result.epoch == 2
     assert result.global_step == 2 * 3  # 10 samples, batch 4 -> 3 steps per epoch
-    assert (tmp_path / "last.pt").exists() and (tmp_path / "best.pt").exists()
-    rows = _rows(tmp_path)
+    assert (run / "last.pt").exists() and (run / "best.pt").exists()
+    rows = _rows(run)
     assert tuple(rows[0])[: len(METRIC_COLUMNS)] == METRIC_COLUMNS
     assert "train_l1" in rows[0] and "train_kld" in rows[0]
+    assert not {"wall_s", "samples_per_s"} & set(rows[0])   # the clock goes to the timings folder
     val_rows = [r for r in rows if r["val_loss"]]
     assert [int(r["epoch"]) for r in val_rows] == [0, 1]
-    assert all(float(r["samples_per_s"]) > 0 for r in rows if not r["val_loss"])
-    state = load_checkpoint(tmp_path / "last.pt")["trainer_state"]
+    with (clock / TIMINGS).open() as f:
+        times = list(csv.DictReader(f))
+    assert [r["step"] for r in times] == [r["step"] for r in rows]   # the same rows, timed
+    assert all(float(r["samples_per_s"]) > 0 for r, m in zip(times, rows) if not m["val_loss"])
+    assert sorted(p.name for p in clock.iterdir()) == [CLOCK, TIMINGS]   # (no progress lines asked for)
+    state = load_checkpoint(run / "last.pt")["trainer_state"]
     assert state["finished"] and state["global_step"] == 6
+    # the run's budget is steps, not minutes: no checkpoint holds the clock, clock.json does
+    assert state["wall_s"] is None and load_checkpoint(run / "best.pt")["trainer_state"]["wall_s"] is None
+    assert read_clock(clock)["last"] == {"step": 6, "wall_s": result.wall_s} and result.wall_s > 0
+    tmp_path = run
     assert result.best_metric == min(float(r["val_loss"]) for r in val_rows)
     best = load_checkpoint(tmp_path / "best.pt")
     assert "optimizer" not in best["trainer_state"] and best["trainer_state"]["best_metric"] == result.best_metric

@@ -76,12 +76,31 @@ def read_json(path: str | os.PathLike) -> Any:
     return json.loads(path.read_text())
 
 
-def load_eval_timings(eval_root: str | os.PathLike) -> dict[str, dict]:
-    """eval -> its ``timing.json`` (``elapsed_s``, ``episodes_per_min``, ...), where present."""
-    root = Path(eval_root)
-    if not root.is_dir():
-        return {}
-    return {p.name: t for p in sorted(root.iterdir()) if (t := read_json(p / "timing.json")) is not None}
+#: Where the stages' times are, beside the results folders (``data.files.TIMINGS_DIR``): no stage
+#: depends on them, so the readers below find them from the results folder they are given.
+TIMINGS_DIR = "timings"
+
+
+def _timings_dir(results_sub: str | os.PathLike, timings_dir: str | os.PathLike | None) -> Path:
+    """``timings_dir``, else ``<results>/timings`` beside ``results_sub`` (``results/training``)."""
+    return Path(timings_dir) if timings_dir is not None else Path(results_sub).parent / TIMINGS_DIR
+
+
+def load_eval_timings(eval_root: str | os.PathLike, timings_dir: str | os.PathLike | None = None) -> dict[str, dict]:
+    """eval -> where its time went (``elapsed_s``, ``episodes_per_min``, ...): the eval stage's
+    ``<timings_dir>/eval_<eval>.json`` (default ``timings/`` beside ``eval_root``), else the
+    ``timing.json`` of its folder (an evaluation by hand, or of older code), where present."""
+    root, times = Path(eval_root), _timings_dir(eval_root, timings_dir)
+    names = {p.name for p in root.iterdir() if p.is_dir()} if root.is_dir() else set()
+    names |= {p.stem[len("eval_"):] for p in times.glob("eval_*.json")} if times.is_dir() else set()
+    out = {}
+    for name in sorted(names):
+        t = read_json(times / f"eval_{name}.json")
+        if t is None:
+            t = read_json(root / name / "timing.json")
+        if t is not None:
+            out[name] = t
+    return out
 
 
 #: The budget snapshot's place (``budget.pt`` of a run that trains past its budget), from ``<run>_run.json``.
@@ -89,14 +108,16 @@ BUDGET_SNAPSHOT_COLUMNS = {"budget_samples": "samples", "budget_steps": "step", 
                            "budget_trajectory_epochs": "trajectory_epochs", "budget_wall_s": "wall_s"}
 
 
-def training_times(training_dir: str | os.PathLike) -> pd.DataFrame:
-    """One row per ``<run>_metrics.csv`` of ``training_dir`` (``training.trainer`` logs
-    ``wall_s``: the run's wall time, resumed segments included): optimizer steps, epochs begun,
+def training_times(training_dir: str | os.PathLike, timings_dir: str | os.PathLike | None = None) -> pd.DataFrame:
+    """One row per ``<run>_metrics.csv`` of ``training_dir``: optimizer steps, epochs begun,
     training samples seen, frame-epochs seen (``epochs_seen``: samples / training samples) and
     trajectory-epochs (samples / training trajectories, the paper's epochs; NaN for metrics
     written before the trainer logged them), wall seconds and the best validation loss; from the
     run's record (``<run>_run.json``, where there is one) the CPU, threads and precision it
-    trained with and where its ``budget.pt`` was taken (``BUDGET_SNAPSHOT_COLUMNS``; NaN without one)."""
+    trained with and where its ``budget.pt`` was taken (``BUDGET_SNAPSHOT_COLUMNS``; NaN without one).
+    The wall seconds (the run's, resumed segments included, and at its ``budget.pt``) come from
+    the run's times, ``<timings_dir>/train_<run>.json`` (``training.summary.run_timing``; default
+    ``timings/`` beside ``training_dir``), else from a ``wall_s`` column of an older curve."""
     cols = ["run", "steps", "epochs", "samples", "epochs_seen", "trajectory_epochs", "wall_s", "best_val_loss",
             "cpu_kind", "num_threads", "precision", *BUDGET_SNAPSHOT_COLUMNS]
     recs = []
@@ -112,11 +133,15 @@ def training_times(training_dir: str | os.PathLike) -> pd.DataFrame:
 
         run = f.name[: -len("_metrics.csv")]
         record = read_json(root / f"{run}_run.json") or {}
-        budget = (record.get("snapshots") or {}).get("budget.pt") or {}
+        timing = read_json(_timings_dir(root, timings_dir) / f"train_{run}.json") or {}
+        budget = dict((record.get("snapshots") or {}).get("budget.pt") or {})
+        if ((timing.get("snapshots") or {}).get("budget.pt") or {}).get("wall_s") is not None:
+            budget["wall_s"] = timing["snapshots"]["budget.pt"]["wall_s"]
+        wall = float(timing["wall_s"]) if timing.get("wall_s") is not None else top("wall_s")
         recs.append({"run": run, "steps": int(m["step"].max()),
                      "epochs": int(m["epoch"].max()) + 1 if "epoch" in m else None,
                      "samples": top("samples"), "epochs_seen": top("epochs_seen"),
-                     "trajectory_epochs": top("trajectory_epochs"), "wall_s": top("wall_s"),
+                     "trajectory_epochs": top("trajectory_epochs"), "wall_s": wall,
                      "best_val_loss": float(val.min()) if len(val) else float("nan"),
                      "cpu_kind": (record.get("machine") or {}).get("cpu_kind"),
                      "num_threads": record.get("num_threads"), "precision": record.get("precision"),
@@ -263,15 +288,19 @@ def _point_label(values: Mapping[str, Any]) -> str:
     return ", ".join(f"{k.split('.', 1)[1]}={v}" for k, v in values.items())
 
 
-def search_table(search_dir: str | os.PathLike) -> pd.DataFrame:
+def search_table(search_dir: str | os.PathLike, timings_dir: str | os.PathLike | None = None) -> pd.DataFrame:
     """One row per hyper-parameter search (``<search>.json`` + ``<search>.csv`` of
     ``training.search``): the grid, the point with the lowest validation loss, the point the
-    study's run uses and its loss, and the search's training time."""
+    study's run uses and its loss, and the search's training time (``<timings_dir>/search_<search>.json``,
+    default ``timings/`` beside ``search_dir``; else a ``wall_s`` column of an older ``<search>.csv``)."""
     root = Path(search_dir)
     recs = []
     for f in sorted(root.glob("*.json")) if root.is_dir() else []:
         s = json.loads(f.read_text())
         rows = pd.read_csv(f.with_suffix(".csv")) if f.with_suffix(".csv").is_file() else pd.DataFrame()
+        timing = read_json(_timings_dir(root, timings_dir) / f"search_{f.stem}.json") or {}
+        if timing.get("wall_s") is not None:
+            rows = pd.DataFrame({"wall_s": [float(timing["wall_s"])]})
         recs.append({"search": s["search"], "policy": s["policy"],
                      "grid": "; ".join(f"{k.split('.', 1)[1]}: {'/'.join(map(str, v))}" for k, v in s["grid"].items()),
                      "points": s["points"], "steps_per_point": (s.get("trainer") or {}).get("max_steps"),

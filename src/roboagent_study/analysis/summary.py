@@ -1,9 +1,10 @@
 """``results/SUMMARY.md``: the study's measured figures on one page, generated from result files.
 
 Nothing in it is typed: success rates come from the evaluations' ``episodes.csv`` rows, run times
-and speeds from ``<run>_metrics.csv`` (training), ``timing.json`` (evaluation), the augmentation's
-``metrics.json`` and ``timing.json``, the collections' ``collect_summary.json`` (sizes) and the
-data stages' timing files (``timings/<stage>.json``). The ``report`` stage rewrites it;
+and speeds from the stages' timing files, apart from the results they time (``timings/train_<run>.json``,
+``timings/eval_<eval>.json``, the data stages' ``timings/<stage>.json``; an older generation's
+``<run>_metrics.csv`` clock columns and ``evaluation/<eval>/timing.json``), the augmentation's
+``metrics.json`` and ``timing.json`` and the collections' ``collect_summary.json`` (sizes). The ``report`` stage rewrites it;
 the README links to it instead of quoting numbers that would drift from the results.
 """
 
@@ -54,11 +55,15 @@ def activity_table(rows: pd.DataFrame) -> pd.DataFrame:
 
 
 def training_table(training_dir: str | os.PathLike) -> pd.DataFrame:
-    """Per run: optimizer steps, wall minutes, training speed (median samples/s over its log) and
-    the best validation loss."""
+    """Per run: optimizer steps, wall minutes, training speed (median samples/s over its log: the
+    run's ``timings/train_<run>.json``, else an older curve's column) and the best validation loss."""
     times = study.training_times(training_dir)
     speed = []
     for run in times["run"]:
+        timing = study.read_json(timings_path(f"train_{run}", Path(training_dir).parent)) or {}
+        if timing.get("samples_per_s") is not None:
+            speed.append(float(timing["samples_per_s"]))
+            continue
         m = pd.read_csv(Path(training_dir) / f"{run}_metrics.csv")
         s = m["samples_per_s"].dropna() if "samples_per_s" in m else pd.Series(dtype=float)
         speed.append(float(s.median()) if len(s) else float("nan"))
@@ -151,9 +156,10 @@ def render_summary(tables: Mapping[str, pd.DataFrame], scale: str) -> str:
         _md(tables["success"]),
         "## Whole activities", "", "Episodes that chain every task of an activity, and how many completed.", "",
         _md(tables["activities"]),
-        "## Training runs", "", "From `training/<run>_metrics.csv`: steps, wall time, speed, best validation loss.", "",
+        "## Training runs", "", "From `training/<run>_metrics.csv` (steps, best validation loss) and `timings/train_<run>.json` "
+        "(wall time, speed).", "",
         _md(tables["training"]),
-        "## Evaluation speed", "", "From `evaluation/<eval>/timing.json`.", "",
+        "## Evaluation speed", "", "From `timings/eval_<eval>.json` (the eval stages' times).", "",
         _md(tables["evaluation_speed"]),
         "## Augmentation", "", "From `augmentation/metrics.json` (masks measured against simulator segmentation).", "",
         _md(tables["augmentation"]),

@@ -167,9 +167,11 @@ def failing(table: pd.DataFrame) -> pd.DataFrame:
 
 
 def run_audit(config: AuditConfig, out_dir: str | os.PathLike, *, table_path: str | os.PathLike | None = None,
-              progress: bool = False, log: Callable[[str], None] | None = None) -> pd.DataFrame:
+              progress: bool = False, log: Callable[[str], None] | None = None,
+              timings_dir: str | os.PathLike | None = None) -> pd.DataFrame:
     """Roll out ``config``'s stand-ins (resuming what ``out_dir`` holds); writes the table to
-    ``table_path`` (default ``out_dir/audit.csv``) and returns it.
+    ``table_path`` (default ``out_dir/audit.csv``) and returns it. Each folder's times go to
+    ``<timings_dir>/<folder>.json`` (default: its ``timing.json``), apart from its rows.
 
     Raises RuntimeError when an episode crashed (its rows would be missing from the table).
     """
@@ -185,7 +187,7 @@ def run_audit(config: AuditConfig, out_dir: str | os.PathLike, *, table_path: st
                 continue  # a group with no task at the audited levels (e.g. L3 only, no Place task there)
             folder = out_dir / (method if n == config.episodes_of(method) else f"{method}_{n}")
             res = evaluate(config.eval_config(method, n, tasks), spec, folder, embeddings=None, progress=progress,
-                           log=log)
+                           log=log, timings=None if timings_dir is None else Path(timings_dir) / f"{folder.name}.json")
             if res.errors:
                 raise RuntimeError(f"{len(res.errors)} {method} episode(s) crashed; see {folder / 'errors.csv'}")
             rows += res.rows

@@ -11,6 +11,8 @@ they run).
     roboagent-study audit --levels L1 L2 --hold-episodes 2 --random-episodes 10 --check
 
 Rows go to ``results/evaluation/<run>/episodes.csv`` (``--out`` to change); a rerun resumes.
+Where the time went goes to ``--timings`` (default ``<out>/timing.json``; for ``--from-params NAME``,
+``results/timings/eval_<NAME>.json``, apart from the rows, which are a function of the inputs).
 The audit's rows go to ``<out>/<method>/episodes.csv`` and its table to ``--table``.
 Options left out come from the ``evaluation`` section of ``--params`` (default ``params.yaml``
 when it exists), then from ``EvalConfig``'s defaults.
@@ -57,6 +59,9 @@ def add_evaluate_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--videos", type=int, default=None, dest="videos_per_level", help="videos per level")
     parser.add_argument("--out", default=None, help="results folder (default results/evaluation/<run>)")
     parser.add_argument("--run-name", default=None, help="the run's label in rows (default: its folder name)")
+    parser.add_argument("--timings", default=None, metavar="FILE",
+                        help="where this call's times go (JSON; default: <out>/timing.json, for --from-params "
+                             "NAME results/timings/eval_NAME.json), apart from the rows")
     parser.add_argument("--params", default="params.yaml", help="params file with an `evaluation` section")
     again = parser.add_mutually_exclusive_group()
     again.add_argument("--no-resume", action="store_true",
@@ -116,6 +121,10 @@ def _apply_eval_spec(args: argparse.Namespace) -> dict:
     args.method = args.method or method
     args.run_name = args.run_name or run
     args.out = args.out or str(DEFAULT_OUT_ROOT / args.from_params)
+    if getattr(args, "timings", None) is None:
+        from ..data.files import timings_path
+
+        args.timings = str(timings_path(f"eval_{args.from_params}"))
     sets, name = params.get("task_sets"), f"evals.{args.from_params}"
     if "tasks" in spec:
         spec["tasks"] = expand_tasks(spec["tasks"], f"{name}.tasks", sets)
@@ -134,7 +143,8 @@ def _evaluate(args: argparse.Namespace) -> int:
         cache = None if args.embedding_cache in (None, "none") else args.embedding_cache
         result = evaluate(config, source, out, embedding_cache=cache, progress=not args.quiet,
                           log=lambda m: print(m, file=sys.stderr),
-                          restart_changed=getattr(args, "continue_eval", False))
+                          restart_changed=getattr(args, "continue_eval", False),
+                          timings=getattr(args, "timings", None))
     except RuntimeError as err:
         print(f"roboagent-study evaluate: error: {err}", file=sys.stderr)
         return 1
@@ -195,7 +205,7 @@ def _audit(args: argparse.Namespace) -> int:
     args.table = args.table or spec.get("table")
     try:
         table = run_audit(config, out, table_path=args.table, progress=not args.quiet,
-                          log=lambda m: print(m, file=sys.stderr))
+                          log=lambda m: print(m, file=sys.stderr), timings_dir=args.timings)
     except RuntimeError as err:
         print(f"roboagent-study audit: error: {err}", file=sys.stderr)
         return 1
@@ -223,6 +233,9 @@ def add_audit_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--workers", type=int, default=None, help="rollout processes (0 = all cores; default 1)")
     parser.add_argument("--out", default=None, help=f"folder of the rows, one per method (default {DEFAULT_AUDIT_OUT})")
     parser.add_argument("--table", default=None, help="CSV of the per-task-and-level table (default <out>/audit.csv)")
+    parser.add_argument("--timings", default=None, metavar="DIR",
+                        help="folder for each method folder's times (<DIR>/<folder>.json), apart from the rows "
+                             "(default: timing.json in each folder)")
     parser.add_argument("--check", action="store_true",
                         help="exit 1 when hold succeeds on a task or random on 5%% or more of its episodes")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -45,7 +45,12 @@ def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, floa
 
 
 def to_frame(rows: Iterable[Mapping[str, Any]] | pd.DataFrame) -> pd.DataFrame:
-    df = rows.copy() if isinstance(rows, pd.DataFrame) else pd.DataFrame(list(rows), columns=list(EPISODE_COLUMNS))
+    if isinstance(rows, pd.DataFrame):
+        df = rows.copy()
+    else:  # rows in memory also carry their timing (an evaluation's new rows); episodes.csv's do not
+        rows = list(rows)
+        timed = [c for c in TIMING_COLUMNS if rows and c in rows[0]]
+        df = pd.DataFrame(rows, columns=[*EPISODE_COLUMNS, *timed])
     for c in ("task", "skill", "activity", "blocked_views", "perturbation"):
         if c in df:
             df[c] = df[c].fillna("").astype(str)
@@ -173,13 +178,14 @@ def timing_summary(rows, wall_s: float | None = None, workers: int | None = None
 
 
 def summary(rows) -> dict[str, Any]:
-    """Every headline table of one results folder, as plain containers (for ``tables.json``)."""
+    """Every headline table of one results folder, as plain containers (for ``tables.json``; no
+    timing: that goes to the evaluation's timing file, ``timing_summary``)."""
     def records(df: pd.DataFrame) -> list[dict]:
         return df.to_dict(orient="records")
 
     return {"by_level": records(level_table(rows)), "by_condition": records(condition_table(rows)),
             "by_task": records(task_table(rows)), "by_activity_tasks": records(activity_task_table(rows)),
-            "activities": records(activity_table(rows)), "timing": timing_summary(rows)}
+            "activities": records(activity_table(rows))}
 
 
 #: The scalars kept per level (and condition) in ``flat_summary``.

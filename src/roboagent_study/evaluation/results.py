@@ -19,12 +19,20 @@ tasks_completed   tasks that succeeded, in order (1 or 0 for task rows)
 n_tasks           tasks the episode issues (1 for task rows)
 blocked_views     cameras blacked out, ``;``-joined
 perturbation      what the perturbation did (empty unless ``perturbed``)
+error             the exception of an episode that raised (a failure row), else empty
+================  ===========================================================================
+
+The rows are a function of the evaluation's inputs (policy, config, code): a rerun writes the
+same ``episodes.csv``, rows in plan order whatever order the workers finished them in. Where the
+time went is not in them: a row in memory also carries ``TIMING_COLUMNS``, which the harness
+sums into its timing file (``runner.evaluate``'s ``timings``, apart from the results folder):
+
+================  ===========================================================================
 wall_s            seconds of worker time (in a lockstep batch: its share of the batch's time)
 reset_s           scene layout and settling, rendering excluded
 render_s          camera rendering
 sim_s             physics and success checks (``env.step`` less rendering)
 policy_s          the policy's ``act`` / share of ``act_batch``
-error             the exception of an episode that raised (a failure row), else empty
 ================  ===========================================================================
 
 Rows are appended as whole lines as episodes finish (``EpisodeLog``), so a killed run keeps
@@ -44,15 +52,16 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
+#: The columns of ``episodes.csv``: what happened, all of it a rerun with the same seeds reproduces.
 EPISODE_COLUMNS = (
     "method", "run", "kind", "task", "skill", "activity", "level", "condition", "episode", "seed",
-    "success", "steps", "tasks_completed", "n_tasks", "blocked_views", "perturbation",
-    "wall_s", "reset_s", "render_s", "sim_s", "policy_s", "error",
+    "success", "steps", "tasks_completed", "n_tasks", "blocked_views", "perturbation", "error",
 )
-#: Columns that depend on the machine's speed, not on what happened.
+#: Fields of a row in memory that depend on the machine's speed, not on what happened (never in
+#: ``episodes.csv``; an ``episodes.csv`` of older code may hold them, and ``read_rows`` reads them).
 TIMING_COLUMNS = ("wall_s", "reset_s", "render_s", "sim_s", "policy_s")
 #: Columns a rerun with the same seeds must reproduce exactly.
-OUTCOME_COLUMNS = tuple(c for c in EPISODE_COLUMNS if c not in TIMING_COLUMNS)
+OUTCOME_COLUMNS = EPISODE_COLUMNS
 ERROR_COLUMNS = ("method", "run", "kind", "unit", "level", "condition", "episode", "seed", "error", "traceback")
 _INT_COLUMNS = ("episode", "seed", "success", "steps", "tasks_completed", "n_tasks")
 _FLOAT_COLUMNS = TIMING_COLUMNS
@@ -120,9 +129,19 @@ def write_text_atomic(path: str | os.PathLike, text: str, newline: str | None = 
     return path
 
 
+def _plain(value: Any) -> Any:
+    """A numpy scalar as the Python number it holds (JSON knows no numpy)."""
+    if hasattr(value, "item"):
+        return value.item()
+    raise TypeError(f"{type(value).__name__} is not JSON serialisable: {value!r}")
+
+
 def write_json_atomic(path: str | os.PathLike, obj: Any) -> Path:
-    """``json.dumps(obj)`` to ``path``, atomically (``write_text_atomic``)."""
-    return write_text_atomic(path, json.dumps(obj, indent=2, default=float) + "\n")
+    """``obj`` as JSON to ``path``, atomically (``write_text_atomic``), in the layout every stage
+    writes (``data.files.json_text``: keys sorted, indent 1, a newline at the end), so the same
+    object gives the same bytes. (Not imported from ``data``: the ``params`` stage uses this
+    module and imports nothing of the data layer.)"""
+    return write_text_atomic(path, json.dumps(obj, indent=1, sort_keys=True, default=_plain) + "\n")
 
 
 def _append_lines(path: Path, rows: list[Mapping[str, Any]], columns: tuple[str, ...]) -> None:
@@ -168,9 +187,9 @@ class EpisodeLog:
             raise ValueError(f"{self.path} exists; resume to add to it, or choose another output folder")
         _repair(self.path)
         self.rows = read_rows(self.path)
-        bad = [c for c in EPISODE_COLUMNS if self.rows and c not in self.rows[0]]
-        if bad:
-            raise ValueError(f"{self.path} lacks columns {bad}: written by other code? Move it away to start over")
+        if self.rows and tuple(self.rows[0]) != EPISODE_COLUMNS:
+            raise ValueError(f"{self.path} has columns {list(self.rows[0])}, not {list(EPISODE_COLUMNS)}: written "
+                             "by other code? Move it away to start over")
         self.new_rows: list[dict[str, Any]] = []
         self.errors: list[dict[str, Any]] = []
         self.errors_path.unlink(missing_ok=True)  # the episodes that failed last time are retried now
@@ -189,10 +208,34 @@ class EpisodeLog:
                 raise ValueError(f"episode {k} is already in {self.path}")
             self._keys.add(k)
         self.out_dir.mkdir(parents=True, exist_ok=True)
-        _append_lines(self.path, rows, EPISODE_COLUMNS)
+        _append_lines(self.path, self._file_rows(rows), EPISODE_COLUMNS)
         self.rows.extend(rows)
         self.new_rows.extend(rows)
 
     def add_error(self, error: Mapping[str, Any]) -> None:
         self.errors.append(dict(error))
         _append_lines(self.errors_path, [error], ERROR_COLUMNS)
+
+    def sort(self, order: Mapping[tuple, int]) -> None:
+        """Rewrite ``episodes.csv`` (and ``errors.csv``) with the rows in ``order`` (row key ->
+        place; keys it lacks go last, sorted): parallel workers finish episodes in any order, a
+        finished evaluation's file does not depend on it."""
+        def place(row: Mapping[str, Any]) -> tuple:
+            key = row_key(row)
+            return (order.get(key, len(order)), tuple(map(str, key)))
+
+        self.rows = sorted(self.rows, key=place)
+        if self.rows:
+            write_rows_atomic(self.path, self._file_rows(self.rows))
+        if self.errors:
+            def error_place(e: Mapping[str, Any]) -> tuple:
+                unit = e["unit"]
+                key = (e["method"], e["run"], e["kind"], unit, e["level"], e["condition"], int(e["episode"]))
+                return (order.get(key, len(order)), tuple(map(str, key)))
+
+            self.errors = sorted(self.errors, key=error_place)
+            write_rows_atomic(self.errors_path, self.errors, ERROR_COLUMNS)
+
+    @staticmethod
+    def _file_rows(rows: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
+        return [{c: r.get(c, "") for c in EPISODE_COLUMNS} for r in rows]

@@ -9,7 +9,14 @@
           one episode (run_episode) or a lockstep batch (run_lockstep, act_batch)
                                                                                     │
       parent: appends each job's rows to episodes.csv atomically, errors to errors.csv
-              ─► summary.json (DVC metrics), tables.json, timing.json ─► EvalResult
+              ─► rows in plan order, summary.json (DVC metrics), tables.json; the timing file ─► EvalResult
+
+The results folder is a function of the evaluation's inputs (the same policy, config and code
+write the same bytes; the report stages depend on it): its rows hold no timing, sit in plan order,
+and ``eval_config.json`` names the checkpoint relative to the working folder. Where the time went
+(``metrics.timing_summary`` of this call's episodes, the workers, the device) goes to the
+*timing file* (``timings``; the DVC stages give ``results/timings/eval_<name>.json``, which no
+stage depends on; by hand it defaults to ``timing.json`` in the results folder).
 
 Rows of a folder are of one setting: ``eval_config.json`` records the policy (its checkpoint and
 a digest of its weights), the config and a fingerprint of the evaluation's code
@@ -48,7 +55,7 @@ from .conditions import blocked_views
 from .config import EvalConfig
 from .metrics import timing_summary
 from .plan import EpisodeSpec, condition_seed, group_jobs, plan_episodes
-from .results import EPISODES_CSV, ERRORS_CSV, EpisodeLog
+from .results import EPISODES_CSV, ERRORS_CSV, EpisodeLog, write_json_atomic
 from .rollout import LangFn, make_env, run_episode, run_lockstep, zero_lang
 from .summary import write_summaries
 from .video import VideoRecorder
@@ -62,7 +69,8 @@ class EvalResult:
     """What ``evaluate`` did.
 
     out_dir: the results folder.  rows: every row in ``episodes.csv`` (resumed and new).
-    new_rows: rows of this call (an episode that raised is a failure row with its ``error``).
+    new_rows: rows of this call (an episode that raised is a failure row with its ``error``), with
+        their ``TIMING_COLUMNS``.
     errors: every episode that raised or could not run (``errors.csv``, with tracebacks).
     skipped: episodes already in ``episodes.csv``.  timing: ``metrics.timing_summary`` of the
     new rows over this call's elapsed time.  videos: files written.
@@ -272,10 +280,26 @@ def _restart_if_changed(out_dir: Path, record: Mapping[str, Any], identity: Mapp
     shutil.rmtree(out_dir / "videos", ignore_errors=True)
 
 
+#: The timing file of an evaluation by default: beside its rows (``evaluate``'s ``timings``).
+TIMING_JSON = "timing.json"
+
+
+def recorded_path(path: str | os.PathLike | None) -> str | None:
+    """``path`` as ``eval_config.json`` records it: relative to the working folder (the repository
+    root, where the stages run) when it lies inside it, so the record names no folder of this machine."""
+    if path is None:
+        return None
+    path, here = Path(path), Path.cwd()
+    if path.is_absolute() and path.is_relative_to(here):
+        return path.relative_to(here).as_posix()
+    return path.as_posix()
+
+
 def evaluate(config: EvalConfig, source, out_dir: str | os.PathLike, *,
              embeddings: Mapping[str, np.ndarray] | None | str = "auto",
              embedding_cache: str | os.PathLike | None = None, progress: bool = False,
-             log: Callable[[str], None] | None = None, restart_changed: bool = False) -> EvalResult:
+             log: Callable[[str], None] | None = None, restart_changed: bool = False,
+             timings: str | os.PathLike | None = None) -> EvalResult:
     """Evaluate ``source``'s policy as ``config`` says; rows go to ``out_dir/episodes.csv``.
 
     embeddings: ``{instruction: (384,)}``; ``"auto"`` embeds the instructions with
@@ -284,13 +308,14 @@ def evaluate(config: EvalConfig, source, out_dir: str | os.PathLike, *,
     progress: a progress line every few seconds to stderr.
     restart_changed: rows of another setting in ``out_dir`` are deleted (with a message through
         ``log``) rather than refused; rows of this one are resumed (``config.resume`` allowing).
+    timings: the timing file (JSON: where this call's time went); None: ``out_dir/timing.json``.
     """
     log = log or (lambda msg: None)
     t_start = time.perf_counter()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     image_size = config.image_size or DEFAULT_IMAGE_HW
-    record = {"method": source.method, "run": source.run, "checkpoint": getattr(source, "checkpoint", None),
+    record = {"method": source.method, "run": source.run, "checkpoint": recorded_path(getattr(source, "checkpoint", None)),
               "weights": getattr(source, "weights", None), "image_size": list(image_size), "horizon": config.horizon}
     identity = eval_identity(config)
     if restart_changed:
@@ -311,8 +336,6 @@ def evaluate(config: EvalConfig, source, out_dir: str | os.PathLike, *,
     setup = _WorkerSetup(image_size, config.cameras, config.horizon,
                          config.torch_threads, str(out_dir / "videos"), config.video_scale, embeddings)
     _check_resume(out_dir / "eval_config.json", record, bool(log_file.rows))
-    from .results import write_json_atomic
-
     write_json_atomic(out_dir / "eval_config.json",
                       {**record, "config": config.to_dict(), "episodes_planned": len(plan), "identity": identity})
     log(f"{len(plan)} episodes planned, {skipped} already in {log_file.path}, {len(todo)} to run "
@@ -329,7 +352,8 @@ def evaluate(config: EvalConfig, source, out_dir: str | os.PathLike, *,
     timing = {**timing_summary(new_rows, wall_s=elapsed if new_rows else None), "workers": n_workers,
               "envs_per_worker": batch, "image_size": list(setup.image_size),
               "device": getattr(source, "device", "cpu")}
-    (out_dir / "timing.json").write_text(json.dumps(timing, indent=2))
+    write_json_atomic(out_dir / TIMING_JSON if timings is None else timings, timing)
+    log_file.sort({(source.method, source.run, *s.key): i for i, s in enumerate(plan)})
     write_summaries(out_dir, log_file.rows)
     (out_dir / "videos").mkdir(exist_ok=True)  # present even when no video was asked for (a stage output)
     videos = sorted((out_dir / "videos").rglob("*.mp4")) + sorted((out_dir / "videos").rglob("*.gif"))

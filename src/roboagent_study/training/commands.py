@@ -84,8 +84,9 @@ def _train_summary(args: argparse.Namespace) -> int:
         from roboagent_study.training.train import config_from_params
 
         batch_size = batch_size_of(config_from_params(load_params(args.params, args.scale), args.run))
-    csv_path, json_path, record_path = write_run_results(args.run, args.metrics, args.out, batch_size, record)
-    print(f"{args.run}: {csv_path}, {json_path}, {record_path}")
+    paths = write_run_results(args.run, args.metrics, args.out, batch_size, record, timings_dir=args.timings,
+                              timings_out=args.timings_out)
+    print(f"{args.run}: {', '.join(map(str, paths))}")
     return 0
 
 
@@ -94,14 +95,19 @@ def add_summary_command(subparsers) -> None:
         "train-summary",
         help="a run's training curve (with samples seen) and final metrics for results/training",
         description="Write <out>/<RUN>_metrics.csv (the run's metrics.csv with a samples_seen column), "
-        "<out>/<RUN>_summary.json (final validation loss, samples seen, steps, wall seconds: the run's "
-        "DVC metrics) and <out>/<RUN>_run.json (the machine, threads and precision, samples / frame-epochs / "
-        "trajectory-epochs, the snapshots). The batch size comes from run_config.json beside --metrics, else "
-        "from params.yaml.",
+        "<out>/<RUN>_summary.json (final validation loss and samples seen: the run's DVC metrics), "
+        "<out>/<RUN>_run.json (the machine, threads and precision, samples / steps / frame-epochs / "
+        "trajectory-epochs, the snapshots), all functions of the run, and the run's times (wall seconds, "
+        "samples/s, each snapshot's wall time) to <out>/../timings/train_<RUN>.json, which no stage depends on. "
+        "The batch size comes from run_config.json beside --metrics, else from params.yaml.",
     )
     parser.add_argument("run", metavar="RUN", help="the run's name (a run of params.yaml for the batch size)")
     parser.add_argument("--metrics", required=True, help="the run's training log (runs/<RUN>/metrics.csv)")
     parser.add_argument("--out", default="results/training", help="folder for <RUN>_metrics.csv, <RUN>_summary.json")
+    parser.add_argument("--timings", default=None, metavar="DIR",
+                        help="the run's timings folder (train --timings; default: beside --metrics)")
+    parser.add_argument("--timings-out", default=None, metavar="FILE",
+                        help="where the run's times go (default: <out>/../timings/train_<RUN>.json)")
     parser.add_argument("--params", default=None, help="params.yaml (default: found upwards)")
     parser.add_argument("--scale", default=None, help="scale (default: params.yaml's)")
     parser.set_defaults(handler=_train_summary)

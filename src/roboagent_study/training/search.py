@@ -139,7 +139,7 @@ def grid_search(
 def _write_table(path: Path, rows: list[dict[str, Any]]) -> None:
     tmp = path.with_name(path.name + ".tmp")
     with tmp.open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w = csv.DictWriter(f, fieldnames=list(rows[0]), lineterminator="\n")
         w.writeheader()
         w.writerows(rows)
     os.replace(tmp, path)
@@ -215,16 +215,28 @@ def search_summary(name: str, config: Mapping[str, Any], grid: Mapping[str, Sequ
     }
 
 
+#: What a grid point's row holds that is not a function of the search's inputs (kept out of
+#: ``<name>.csv``): its folder on this machine, its wall time (``timings/search_<name>.json``).
+_NOT_RESULTS = ("run_dir", "wall_s")
+
+
 def write_search_outputs(out_dir: str | os.PathLike, name: str, result: SearchResult,
-                         summary: Mapping[str, Any]) -> tuple[Path, Path]:
-    """``<out_dir>/<name>.csv`` (one row per grid point) and ``<name>.json`` (the summary),
-    each written to a temporary file and renamed."""
+                         summary: Mapping[str, Any], timings_out: str | os.PathLike | None = None
+                         ) -> tuple[Path, Path]:
+    """``<out_dir>/<name>.csv`` (one row per grid point) and ``<name>.json`` (the summary), each
+    written to a temporary file and renamed; both are functions of the search's inputs (the
+    report stages depend on them). The runs' wall times go to ``timings_out`` (default
+    ``<out_dir>/../timings/search_<name>.json``: ``wall_s``, the total, and ``points``, run ->
+    seconds), which no stage depends on."""
+    from roboagent_study.data.files import timings_path, write_json_atomic
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     table = out / f"{name}.csv"
-    _write_table(table, [{k: v for k, v in r.items() if k != "run_dir"} for r in result.rows])
-    path = out / f"{name}.json"
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(summary, indent=1, default=str) + "\n")
-    os.replace(tmp, path)
+    _write_table(table, [{k: v for k, v in r.items() if k not in _NOT_RESULTS} for r in result.rows])
+    path = write_json_atomic(out / f"{name}.json", json.loads(json.dumps(summary, default=str)))
+    walls = {r["run"]: r.get("wall_s") for r in result.rows}
+    write_json_atomic(timings_path(f"search_{name}", out.parent) if timings_out is None else timings_out,
+                      {"search": name, "points": walls,
+                       "wall_s": sum(w for w in walls.values() if w is not None)})
     return table, path

@@ -61,6 +61,7 @@ def run_training(
     resume: bool = False,
     bundle=None,
     identity: Mapping[str, Any] | None = None,
+    timings_dir: str | os.PathLike | None = None,
 ):
     """Validate the config, build data, policy and trainer, train; returns a ``TrainResult``.
 
@@ -68,7 +69,8 @@ def run_training(
     ``training.datasets.DataBundle``, Python callers only) reuses datasets already built for
     this config's data section, e.g. across the runs of a grid search (``training.search``).
     ``identity`` (``run_identity``) is recorded in ``run_config.json``, before the first step,
-    beside the machine, the threads and the precision the run uses."""
+    beside the machine, the threads and the precision the run uses. ``timings_dir``: where the
+    run's wall clock goes (``Trainer``; None: the run folder)."""
     from roboagent_study.policies.registry import make_config, make_policy
     from roboagent_study.training.datasets import build_datasets
     from roboagent_study.training.trainer import Trainer, TrainerConfig, seed_everything
@@ -92,12 +94,13 @@ def run_training(
     policy = make_policy(name, params, bundle.norm_stats)
     if init is not None:
         policy.load_state_dict(init["state_dict"])
-    trainer = Trainer(policy, bundle.train, bundle.val, trainer_config, run_dir, resume=resume)
+    trainer = Trainer(policy, bundle.train, bundle.val, trainer_config, run_dir, resume=resume,
+                      timings_dir=timings_dir)
     if trainer.dist.main:
         from roboagent_study.machine import machine_info
 
         record = {"config": dict(config), "batch_size": trainer_config.batch_size,
-                  "data_dir": None if data_dir is None else str(data_dir),
+                  "data_dir": _recorded_paths(data_dir),
                   "task_names": bundle.task_names, "n_train": len(bundle.train),
                   "n_train_trajectories": trainer.n_trajectories, "total_samples": trainer.total_samples,
                   "n_val": 0 if bundle.val is None else len(bundle.val),
@@ -109,9 +112,29 @@ def run_training(
 
 
 def _write_json(path: Path, obj: Any) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(obj, indent=2, default=str))
-    os.replace(tmp, path)
+    from roboagent_study.data.files import write_json_atomic
+
+    write_json_atomic(path, json.loads(json.dumps(obj, default=str)))
+
+
+def recorded_path(path: str | os.PathLike) -> str:
+    """``path`` as a record keeps it: relative to the working folder (the repository root, where
+    the stages run) when it lies inside it, so the record does not name this machine's folders."""
+    path = Path(path)
+    if path.is_absolute():
+        try:
+            return Path(os.path.relpath(path, Path.cwd())).as_posix() if path.is_relative_to(Path.cwd()) else str(path)
+        except ValueError:  # another drive
+            return str(path)
+    return path.as_posix()
+
+
+def _recorded_paths(data_dir):
+    if data_dir is None:
+        return None
+    if isinstance(data_dir, (str, os.PathLike)):
+        return recorded_path(data_dir)
+    return [recorded_path(d) for d in data_dir]
 
 
 def _load_init(config: Mapping[str, Any], name: str, policy_config) -> dict | None:
@@ -285,6 +308,10 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
                         help="dataset folder(s) read as one dataset (default: the data section's `dirs`; "
                              "not needed for data kind 'synthetic')")
     parser.add_argument("--run-dir", required=True, help="output folder: checkpoints, metrics.csv")
+    parser.add_argument("--timings", default=None, metavar="DIR",
+                        help="folder for the run's wall clock (timings.csv, train.log, clock.json; a seed's "
+                             "in DIR/seed<k>), apart from the run folder so that the run folder is a function of "
+                             "the run's config, code and data (default: the run folder)")
     again = parser.add_mutually_exclusive_group()
     again.add_argument("--resume", action="store_true", help="continue the run in --run-dir from last.pt")
     again.add_argument("--continue", dest="continue_run", action="store_true",
@@ -331,16 +358,20 @@ def run_from_args(args: argparse.Namespace) -> int:
     try:
         data = args.data[0] if args.data and len(args.data) == 1 else args.data
         results = []
+        timings = getattr(args, "timings", None)
         if getattr(args, "continue_run", False):
             _drop_other_seeds(Path(args.run_dir), seeds)
+            if timings is not None:
+                _drop_other_seeds(Path(timings), seeds)
         for seed, c, d in seed_configs(config, seeds, args.run_dir):
+            t = None if timings is None else seed_run_dir(timings, seeds, seed)
             if not getattr(args, "continue_run", False):
-                results.append((seed, run_training(c, data, d, resume=args.resume)))
+                results.append((seed, run_training(c, data, d, resume=args.resume, timings_dir=t)))
                 continue
             identity = run_identity(c, data)
             resume = prepare_run_dir(d, identity)
-            done = finished_result(d) if resume else None
-            results.append((seed, done or run_training(c, data, d, resume=resume, identity=identity)))
+            done = finished_result(d, t) if resume else None
+            results.append((seed, done or run_training(c, data, d, resume=resume, identity=identity, timings_dir=t)))
     finally:
         if distributed:
             import torch.distributed as dist
@@ -400,10 +431,11 @@ def prepare_run_dir(run_dir: str | os.PathLike, identity: Mapping[str, Any]) -> 
     return False
 
 
-def finished_result(run_dir: str | os.PathLike):
-    """The ``TrainResult`` of a finished run in ``run_dir`` (None if it is not finished)."""
+def finished_result(run_dir: str | os.PathLike, timings_dir: str | os.PathLike | None = None):
+    """The ``TrainResult`` of a finished run in ``run_dir`` (None if it is not finished); its
+    wall time from the checkpoint (a clocked run) or the run's ``clock.json`` (``timings_dir``)."""
     from roboagent_study.training.checkpoint import load_checkpoint
-    from roboagent_study.training.trainer import BEST, TrainResult
+    from roboagent_study.training.trainer import BEST, TrainResult, read_clock
 
     run_dir = Path(run_dir)
     ts = load_checkpoint(run_dir / LAST_CHECKPOINT)["trainer_state"] or {}
@@ -414,8 +446,16 @@ def finished_result(run_dir: str | os.PathLike):
     return TrainResult(run_dir=run_dir, last_checkpoint=run_dir / LAST_CHECKPOINT,
                        best_checkpoint=best if best.exists() else None, global_step=ts["global_step"],
                        epoch=ts["epoch"], best_metric=ts["best_metric"], stop_reason="finished earlier",
-                       wall_s=ts["wall_s"], precision=ts.get("precision", "fp32"),
+                       wall_s=_finished_wall(ts, read_clock(run_dir if timings_dir is None else timings_dir)),
+                       precision=ts.get("precision", "fp32"),
                        num_threads=ts.get("num_threads", 0))
+
+
+def _finished_wall(ts: Mapping[str, Any], clock: Mapping[str, Any]) -> float:
+    if ts.get("wall_s") is not None:
+        return float(ts["wall_s"])
+    last = clock.get("last") or {}
+    return float(last["wall_s"]) if last.get("step") == ts["global_step"] else float("nan")
 
 
 def _drop_other_seeds(run_dir: Path, seeds: Sequence[int]) -> None:

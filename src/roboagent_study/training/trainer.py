@@ -16,6 +16,20 @@ logged timestep) and ``trajectory_epochs`` (samples / the training set's traject
 release's epoch, whose dataset is indexed by trajectory with one random timestep each; the
 paper's 2,000 epochs are these).
 
+The run folder holds what the run computed and nothing of how fast (so that the eval stages,
+which depend on it, see the same bytes when the same run is trained again): the checkpoints,
+``metrics.csv`` (losses, learning rate, samples seen), ``snapshots.json`` and the config. The
+wall clock goes to the run's *timings folder* (``timings_dir``; by default the run folder itself,
+the DVC train stages give one of its own): ``timings.csv`` (wall seconds and samples/s of every
+logged row), ``train.log`` (the progress lines) and ``clock.json`` (the wall time at the last
+``last.pt`` and at each snapshot). A resumed run continues its clock from ``clock.json``.
+
+Where the run's weights depend on the clock (``clocked``: a ``time_budget_min``, a snapshot at
+minutes), the clock is part of what the run computed: its checkpoints record ``wall_s`` as
+well, and a resume reads it from there (exactly the time the checkpoint was taken at). Every
+other run's checkpoints record ``wall_s: None``: a finished run's files are then a function of
+its config, code and data alone.
+
 Data parallel: run the entry point under ``torchrun --nproc_per_node N``; the trainer notices
 the initialised process group, wraps the policy in ``DistributedDataParallel`` (gloo on the CPU)
 and shards every epoch with a ``DistributedSampler``. ``batch_size`` is the *global* batch,
@@ -42,6 +56,7 @@ import torch
 import torch.distributed as dist
 from torch.utils.data import DataLoader, Dataset, DistributedSampler, Sampler, Subset, default_collate
 
+from roboagent_study.data.files import write_json_atomic
 from roboagent_study.policies.base import QPOS, Policy, config_from_dict, config_to_dict
 from roboagent_study.policies.precision import PRECISIONS, autocast, resolve_precision
 from roboagent_study.training.checkpoint import (
@@ -73,12 +88,19 @@ def samples_snapshot_name(samples: int) -> str:
 
 
 METRICS = "metrics.csv"
-METRIC_COLUMNS = ("epoch", "step", "train_loss", "val_loss", "lr", "samples_per_s", "wall_s", "grad_norm",
-                  "samples", "epochs_seen", "trajectory_epochs")
+METRIC_COLUMNS = ("epoch", "step", "train_loss", "val_loss", "lr", "grad_norm", "samples", "epochs_seen",
+                  "trajectory_epochs")
+#: The wall clock of the logged rows (``timings.csv`` of the timings folder, one row per row of
+#: ``metrics.csv``): seconds since the run began (resumed segments included) and the training
+#: speed of the window the row closes (empty on validation rows).
+TIMINGS = "timings.csv"
+TIMING_COLUMNS = ("step", "samples", "wall_s", "samples_per_s")
+#: The run's clock (timings folder): ``{"last": {"step", "wall_s"}, "snapshots": {name: {"step", "wall_s"}}}``.
+CLOCK = "clock.json"
 #: Every snapshot a run kept (``snapshot_*.pt``, ``budget.pt``): where it was taken (samples, step,
-#: epochs, wall seconds), read by ``train-summary`` without loading a checkpoint.
+#: epochs; the wall seconds are in ``CLOCK``), read by ``train-summary`` without loading a checkpoint.
 SNAPSHOTS = "snapshots.json"
-#: The progress lines of the run (``training.progress``), appended across resumed segments.
+#: The progress lines of the run (``training.progress``), appended across resumed segments (timings folder).
 TRAIN_LOG = "train.log"
 
 #: Trainer options that may differ when resuming; every other one must match the checkpoint. The
@@ -257,6 +279,26 @@ class TrainResult:
     num_threads: int = 0  # torch intra-op threads it ran with
 
 
+def _append_csv_row(path: Path, columns: tuple[str, ...], row: Mapping[str, Any]) -> None:
+    """Append ``row`` (its ``columns``; None as empty) to the CSV at ``path``, with a header when
+    the file is new; a log begun by earlier code keeps its own columns."""
+    new = not path.exists()
+    if not new:
+        with path.open(newline="") as f:
+            columns = tuple(next(csv.reader(f), columns))
+    with path.open("a", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
+        if new:
+            w.writeheader()
+        w.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in columns})
+
+
+def read_clock(timings_dir: str | os.PathLike) -> dict[str, Any]:
+    """A run's ``clock.json`` (``CLOCK``) in ``timings_dir``; empty where there is none."""
+    path = Path(timings_dir) / CLOCK
+    return json.loads(path.read_text()) if path.is_file() else {}
+
+
 def trajectory_count(dataset: Dataset) -> int:
     """The trajectories of a training set: its ``episode_lengths`` (the RoboSet dataset's
     trials, augmented copies included), else one per sample (a dataset without episodes)."""
@@ -340,7 +382,9 @@ class Trainer:
 
     ``resume=True`` continues from ``run_dir/last.pt`` (a fresh start if there is none); without
     it a run folder that already holds a checkpoint is refused rather than overwritten. The
-    trainer re-seeds the global RNGs (``seed + rank``) when it is built.
+    trainer re-seeds the global RNGs (``seed + rank``) when it is built. ``timings_dir``: where
+    the wall clock goes (``TIMINGS``, ``TRAIN_LOG``, ``CLOCK``; None: ``run_dir``), a folder
+    outside the run's when the run folder must be a function of the run's inputs (a DVC output).
     """
 
     def __init__(
@@ -351,10 +395,12 @@ class Trainer:
         config: TrainerConfig,
         run_dir: str | os.PathLike,
         resume: bool = False,
+        timings_dir: str | os.PathLike | None = None,
     ):
         self.cfg = cfg = config
         self.dist = _DistInfo.current()
         self.run_dir = Path(run_dir)
+        self.timings_dir = self.run_dir if timings_dir is None else Path(timings_dir)
         self.policy = policy
         self.train_dataset, self.val_dataset = train_dataset, val_dataset
 
@@ -436,6 +482,7 @@ class Trainer:
         seed_everything(cfg.seed + self.dist.rank)
 
         self.snapshots: dict[str, dict[str, Any]] = {}
+        self.clock: dict[str, Any] = {"last": None, "snapshots": {}}  # CLOCK
         last = self.run_dir / LAST
         if resume and last.exists():
             self._resume(last)
@@ -443,8 +490,11 @@ class Trainer:
             raise ValueError(f"{self.run_dir} already holds a run ({LAST}); resume it or use another run folder")
         elif self.dist.main:
             self.run_dir.mkdir(parents=True, exist_ok=True)
+            self.timings_dir.mkdir(parents=True, exist_ok=True)
             for name in (METRICS, SNAPSHOTS, TRAIN_LOG, BUDGET):  # a fresh run: nothing of an earlier one
                 (self.run_dir / name).unlink(missing_ok=True)
+            for name in (TIMINGS, TRAIN_LOG, CLOCK):
+                (self.timings_dir / name).unlink(missing_ok=True)
             for old in self.run_dir.glob("snapshot_*.pt"):
                 old.unlink()
         self._budget_clock = self.wall_s
@@ -466,6 +516,14 @@ class Trainer:
         """The fewest optimizer steps after which ``samples`` training samples were seen."""
         epochs, rest = divmod(max(1, samples), self.samples_per_epoch)
         return epochs * self.steps_per_epoch + math.ceil(rest / self.cfg.batch_size)
+
+    @property
+    def clocked(self) -> bool:
+        """Whether the run's weights depend on the wall clock: a time budget, a snapshot at
+        minutes (its checkpoints then record ``wall_s``; see the module docstring)."""
+        cfg = self.cfg
+        return bool(cfg.time_budget_min is not None or cfg.snapshot_minutes
+                    or (cfg.budget_snapshot is not None and "minutes" in cfg.budget_snapshot))
 
     @property
     def samples_seen(self) -> int:
@@ -556,13 +614,32 @@ class Trainer:
         self.optimizer.load_state_dict(ts["optimizer"])
         self.scheduler.load_state_dict(ts["scheduler"])
         self.epoch, self.step_in_epoch = ts["epoch"], ts["step_in_epoch"]
-        self.global_step, self.best_metric, self.wall_s = ts["global_step"], ts["best_metric"], ts["wall_s"]
+        self.global_step, self.best_metric = ts["global_step"], ts["best_metric"]
         restore_rng_state(ts["rng"][self.dist.rank])
         snaps = self.run_dir / SNAPSHOTS
         if snaps.is_file():  # the snapshots kept before the interruption (files written after last.pt stay)
             self.snapshots = {k: v for k, v in json.loads(snaps.read_text()).items() if (self.run_dir / k).is_file()}
+        clock = read_clock(self.timings_dir)
+        self.clock["snapshots"] = {k: v for k, v in dict(clock.get("snapshots") or {}).items() if k in self.snapshots}
+        self.wall_s = ts["wall_s"] if ts.get("wall_s") is not None else self._clock_at(clock, self.global_step)
         if self.dist.main:
+            self.timings_dir.mkdir(parents=True, exist_ok=True)
             self._truncate_metrics(self.global_step)
+
+    def _clock_at(self, clock: Mapping[str, Any], step: int) -> float:
+        """The wall seconds at ``step`` (the resumed checkpoint's), for a run whose checkpoints do
+        not record them: ``clock.json``'s, else the last timed row at or before ``step``, else 0
+        (the timings folder is gone: the run's time counts from this segment on)."""
+        last = clock.get("last") or {}
+        if last.get("step") == step and last.get("wall_s") is not None:
+            return float(last["wall_s"])
+        path = self.timings_dir / TIMINGS
+        if path.is_file():
+            with path.open(newline="") as f:
+                rows = [r for r in csv.DictReader(f) if r.get("wall_s") and int(r["step"]) <= step]
+            if rows:
+                return float(rows[-1]["wall_s"])
+        return 0.0
 
     def _trainer_state(self, finished: bool) -> dict[str, Any]:
         rng = capture_rng_state()
@@ -576,7 +653,7 @@ class Trainer:
             "step_in_epoch": self.step_in_epoch,
             "global_step": self.global_step,
             "best_metric": self.best_metric,
-            "wall_s": self.wall_s,
+            "wall_s": self._recorded_wall(),
             "world_size": self.dist.world_size,
             "finished": finished,
             "optimizer": self.optimizer.state_dict(),
@@ -597,13 +674,24 @@ class Trainer:
             state = self._trainer_state(finished)  # collective under DDP: every rank calls it
         else:
             state = {"epoch": self.epoch, "global_step": self.global_step, "best_metric": self.best_metric,
-                     "wall_s": self.wall_s, "precision": self.precision, "samples": self.samples_seen}
+                     "wall_s": self._recorded_wall(), "precision": self.precision, "samples": self.samples_seen}
         path = self.run_dir / name
         if self.dist.main:
             save_checkpoint(path, self.policy, state)
+            if name == LAST:
+                self.clock["last"] = {"step": self.global_step, "wall_s": self.wall_s}
+                self._write_clock()
         if self.dist.world_size > 1:
             dist.barrier()
         return path
+
+    def _recorded_wall(self) -> float | None:
+        """``wall_s`` as a checkpoint records it: the clock for a ``clocked`` run, else None (the
+        clock is in the timings folder, outside the files the run's inputs decide)."""
+        return self.wall_s if self.clocked else None
+
+    def _write_clock(self) -> None:
+        write_json_atomic(self.timings_dir / CLOCK, self.clock)
 
     def _agree(self, flag: bool) -> bool:
         """Rank 0's ``flag`` on every rank (a decision by its clock, taken together)."""
@@ -628,44 +716,37 @@ class Trainer:
                 self._save(name)
                 self.snapshots[name] = {"samples": seen, "step": self.global_step, "epoch": self.epoch,
                                         "epochs_seen": seen / max(1, self.n_train),
-                                        "trajectory_epochs": seen / max(1, self.n_trajectories),
-                                        "wall_s": self.wall_s}
+                                        "trajectory_epochs": seen / max(1, self.n_trajectories)}
+                self.clock["snapshots"][name] = {"step": self.global_step, "wall_s": self.wall_s}
                 if self.dist.main:
-                    tmp = self.run_dir / f".{SNAPSHOTS}.tmp"
-                    tmp.write_text(json.dumps(self.snapshots, indent=2, sort_keys=True) + "\n")
-                    os.replace(tmp, self.run_dir / SNAPSHOTS)
+                    write_json_atomic(self.run_dir / SNAPSHOTS, self.snapshots)
+                    self._write_clock()
 
     # --- metrics ----------------------------------------------------------------------------
     def _write_row(self, **row: Any) -> None:
+        """One row of ``metrics.csv`` and its wall clock, the same row of ``timings.csv``."""
         if not self.dist.main:
             return
-        path = self.run_dir / METRICS
-        columns = METRIC_COLUMNS + tuple(f"train_{k}" for k in self.policy.log_keys)
-        new = not path.exists()
-        if not new:  # a log begun by earlier code keeps its columns
-            with path.open(newline="") as f:
-                columns = tuple(next(csv.reader(f), columns))
         # Training samples seen so far (the report's budget measure) and the two epochs they make.
         row.setdefault("samples", self.samples_seen)
         row.setdefault("epochs_seen", row["samples"] / max(1, self.n_train))
         row.setdefault("trajectory_epochs", row["samples"] / max(1, self.n_trajectories))
-        with path.open("a", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
-            if new:
-                w.writeheader()
-            w.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in columns})
+        _append_csv_row(self.run_dir / METRICS, METRIC_COLUMNS + tuple(f"train_{k}" for k in self.policy.log_keys),
+                        row)
+        _append_csv_row(self.timings_dir / TIMINGS, TIMING_COLUMNS, row)
 
     def _truncate_metrics(self, step: int) -> None:
-        path = self.run_dir / METRICS
-        if not path.exists():
-            return
-        with path.open(newline="") as f:
-            rows = list(csv.DictReader(f))
-            fields = list(rows[0].keys()) if rows else list(METRIC_COLUMNS)
-        with path.open("w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=fields)
-            w.writeheader()
-            w.writerows(r for r in rows if int(r["step"]) <= step)
+        """Drop the rows logged after ``step`` (the resumed checkpoint's), of both logs."""
+        for path, columns in ((self.run_dir / METRICS, METRIC_COLUMNS), (self.timings_dir / TIMINGS, TIMING_COLUMNS)):
+            if not path.exists():
+                continue
+            with path.open(newline="") as f:
+                rows = list(csv.DictReader(f))
+                fields = list(rows[0].keys()) if rows else list(columns)
+            with path.open("w", newline="") as f:
+                w = csv.DictWriter(f, fieldnames=fields)
+                w.writeheader()
+                w.writerows(r for r in rows if int(r["step"]) <= step)
 
     def _all_mean(self, values: list[float]) -> list[float]:
         if self.dist.world_size == 1:
@@ -775,7 +856,7 @@ class Trainer:
         name = self.run_dir.name if self.run_dir.name and self.run_dir.name != self.policy.name else ""
         label = f"train {name} ({self.policy.name})" if name else f"train {self.policy.name}"
         return ProgressLine(label, self.total_samples, "samples", every_s=cfg.progress_every_s,
-                            enabled=cfg.progress and self.dist.main, log_path=self.run_dir / TRAIN_LOG)
+                            enabled=cfg.progress and self.dist.main, log_path=self.timings_dir / TRAIN_LOG)
 
     def _time_left(self) -> float | None:
         budget = self.cfg.time_budget_min
