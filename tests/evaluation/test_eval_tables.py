@@ -19,7 +19,7 @@ def test_tables_and_figures_from_saved_rows(tmp_path):
     figs = [eval_tables.fig_success_by_level(metrics.method_table(df)),
             eval_tables.fig_success_by_condition(metrics.condition_table(df)),
             eval_tables.fig_activity_progress(metrics.activity_progress_table(df)),
-            eval_tables.fig_time_split(metrics.timing_summary(df, wall_s=10.0))]
+            eval_tables.fig_time_split(metrics.timing_summary(rows, wall_s=10.0))]   # in memory: the files hold no time
     assert all(isinstance(f, Figure) for f in figs)
     bars = figs[0].axes[0].patches
     assert [round(b.get_height()) for b in bars] == [50, 50]  # L1, L2: 2 of 4 each

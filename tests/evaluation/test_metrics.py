@@ -33,9 +33,11 @@ def test_tables_from_rows(tmp_path):
     rows += [_row(task="plunge_toaster", activity="", success=0, episode=i) for i in range(2)]
     rows += [_row(task="", kind="activity", activity="baking_prep", success=int(c == 4), episode=i,
                   tasks_completed=c, n_tasks=4) for i, c in enumerate([4, 2, 0, 1])]
+    timed = rows   # rows in memory carry their timing; episodes.csv does not
     # Through the CSV and back: aggregates need nothing but the rows.
     write_rows_atomic(tmp_path / "episodes.csv", rows)
     rows = read_rows(tmp_path / "episodes.csv")
+    assert not set(metrics.TIMING_COLUMNS) & set(rows[0])
 
     by_task = metrics.task_table(rows).set_index("task")
     assert by_task.loc["slide_open_drawer", "n"] == 10 and by_task.loc["slide_open_drawer", "successes"] == 8
@@ -49,7 +51,8 @@ def test_tables_from_rows(tmp_path):
     assert (acts["n"], acts["successes"], acts["mean_tasks_completed"]) == (4, 1, pytest.approx(7 / 4))
     prog = metrics.activity_progress_table(rows)
     assert prog["successes"].tolist() == [3, 2, 1, 1]
-    t = metrics.timing_summary(rows, wall_s=60.0)
+    assert "timing" not in metrics.summary(rows)   # tables.json: no time
+    t = metrics.timing_summary(timed, wall_s=60.0)
     assert t["episodes_per_min"] == pytest.approx(len(rows))
     assert t["render_share"] == pytest.approx(0.5)
     assert sum(t[f"{p}_share"] for p in ("reset", "render", "sim", "policy", "other")) == pytest.approx(1.0)
