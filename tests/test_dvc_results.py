@@ -137,7 +137,7 @@ def test_dvc_exp_show_has_a_readable_number_of_metric_columns_with_every_evaluat
 def test_committed_training_metrics_are_the_runs_final_numbers():
     for run in _runs():
         metrics = json.loads((RESULTS / "training" / f"{run}_summary.json").read_text())
-        assert tuple(metrics) == RUN_METRICS and metrics["samples_seen"] >= metrics["steps"] >= 1, run
+        assert tuple(metrics) == RUN_METRICS and metrics["samples_seen"] >= 1, run   # no times: deterministic
 
 
 def test_dvc_metrics_and_plots_show_the_committed_results(tmp_path):

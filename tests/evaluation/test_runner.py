@@ -1,6 +1,7 @@
 """The harness end to end: reproducible rows, serial == parallel == lockstep, activities, crashes."""
 
 import dataclasses
+import json
 from pathlib import Path
 
 import pytest
@@ -35,10 +36,35 @@ def test_same_seed_gives_the_same_rows(serial_rows, tmp_path):
 
 def test_parallel_gives_the_serial_rows(serial_rows, tmp_path):
     cfg, serial = serial_rows
-    cfg.workers, cfg.videos_per_level = 2, 0
-    par = evaluate(cfg, EXPERT, tmp_path)
+    cfg = dataclasses.replace(cfg, workers=2, videos_per_level=0)
+    par = evaluate(cfg, EXPERT, tmp_path / "evaluation" / "par", timings=tmp_path / "timings" / "eval_par.json")
     assert par.timing["workers"] == 2
     assert outcomes(par.rows) == outcomes(serial.rows)
+    # the same bytes, whatever order the workers finished in: rows in plan order, no timing column
+    out = par.out_dir
+    assert (out / "episodes.csv").read_bytes() == (serial.out_dir / "episodes.csv").read_bytes()
+    assert (out / "tables.json").read_bytes() == (serial.out_dir / "tables.json").read_bytes()
+    assert "wall_s" not in (out / "episodes.csv").read_text().splitlines()[0]
+    assert not (out / "timing.json").exists()   # the times went where they were asked to go ...
+    assert json.loads((tmp_path / "timings" / "eval_par.json").read_text())["workers"] == 2
+    from roboagent_study.analysis.study import load_eval_timings
+
+    assert load_eval_timings(tmp_path / "evaluation")["par"]["workers"] == 2   # ... where the run-time tables look
+
+
+def test_the_rows_are_rewritten_in_plan_order(tmp_path):
+    from roboagent_study.evaluation.results import EPISODE_COLUMNS, EpisodeLog, row_key
+
+    def row(episode, task):
+        return {**dict.fromkeys(EPISODE_COLUMNS, ""), "method": "m", "run": "r", "kind": "task", "task": task,
+                "level": "L1", "condition": "none", "episode": episode, "seed": episode, "success": 1, "steps": 1,
+                "tasks_completed": 1, "n_tasks": 1, "wall_s": 0.5}
+    log = EpisodeLog(tmp_path)
+    log.append([row(1, "b"), row(0, "a")])   # as two workers finished them
+    log.append([row(0, "b")])
+    log.sort({row_key(r): i for i, r in enumerate([row(0, "a"), row(0, "b"), row(1, "b")])})
+    assert [(r["task"], r["episode"]) for r in read_rows(tmp_path / "episodes.csv")] == [("a", 0), ("b", 0), ("b", 1)]
+    assert [(r["task"], r["episode"]) for r in log.rows] == [("a", 0), ("b", 0), ("b", 1)]
 
 
 def test_stand_ins_give_the_same_rows_without_rendering(serial_rows, tmp_path, monkeypatch):

@@ -87,3 +87,9 @@ def test_the_times_come_from_the_trainers_timings_folder(tmp_path):
     assert timing == {"run": "r", "wall_s": 2.5, "samples_per_s": 10.0, "steps": 4, "samples": 16,
                       "snapshots": {"budget.pt": {"step": 2, "wall_s": 1.0}}}
     assert json.loads((out / "r_summary.json").read_text()) == {"samples_seen": 16, "val_loss": 0.7}
+    # the run-time tables read them from there
+    from roboagent_study.analysis import study, summary
+
+    times = study.training_times(out).set_index("run")
+    assert (times.loc["r", "wall_s"], times.loc["r", "budget_wall_s"], times.loc["r", "steps"]) == (2.5, 1.0, 4)
+    assert summary.training_table(out).set_index("run").loc["r", "samples/s"] == "10.0"

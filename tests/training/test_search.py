@@ -196,3 +196,10 @@ def test_search_command_writes_the_table_and_what_it_chose(tmp_path, capsys):
     assert summary["points"] == 2 and summary["trainer"]["max_steps"] == 1
     assert "search rt1: 2 points" in capsys.readouterr().out
     assert not list((tmp_path / "out").glob("*.tmp"))
+    # the results are functions of the search's inputs; its wall time goes apart, where the report reads it
+    assert "wall_s" not in rows[0]
+    times = json.loads((tmp_path / "timings" / "search_rt1.json").read_text())
+    assert set(times["points"]) == {r["run"] for r in rows} and times["wall_s"] > 0
+    from roboagent_study.analysis.study import search_table
+
+    assert search_table(tmp_path / "out")["wall_s"].tolist() == [times["wall_s"]]

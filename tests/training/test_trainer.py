@@ -58,6 +58,9 @@ def test_resume_reaches_the_same_weights(stop_at, make_tiny_policy, datasets, ti
     assert part.stop_reason == "time_budget" and part.global_step == stop_at
     result = Trainer(make_tiny_policy(seed=99), train, val, cfg, tmp_path / "resumed", resume=True).fit()
     assert result.global_step == 6
+    # the clock is not in the checkpoints (a step budget): the resumed run continues it from clock.json
+    assert load_checkpoint(tmp_path / "resumed" / "last.pt")["trainer_state"]["wall_s"] is None
+    assert result.wall_s > part.wall_s > 0 and read_clock(tmp_path / "resumed")["last"]["wall_s"] == result.wall_s
 
     a = load_checkpoint(tmp_path / "straight" / "last.pt")["state_dict"]
     b = load_checkpoint(tmp_path / "resumed" / "last.pt")["state_dict"]
@@ -72,7 +75,9 @@ def test_time_budget_stops_cleanly(make_tiny_policy, datasets, tiny_trainer_conf
     result = Trainer(make_tiny_policy(), train, val, tiny_trainer_config(epochs=50, time_budget_min=0.0), tmp_path).fit()
     assert result.stop_reason == "time_budget" and result.global_step == 1
     assert (tmp_path / "best.pt").exists()
-    assert load_checkpoint(tmp_path / "last.pt")["trainer_state"]["global_step"] == 1
+    state = load_checkpoint(tmp_path / "last.pt")["trainer_state"]
+    assert state["global_step"] == 1
+    assert state["wall_s"] == result.wall_s > 0   # a time budget: the weights follow the clock, which resume needs
 
 
 def test_max_steps_and_backbone_lr(make_tiny_policy, datasets, tiny_trainer_config, tmp_path):
