@@ -30,7 +30,7 @@ paper = paper_numbers()
 # ## Every run's training and validation loss
 
 # %%
-training = study.training_times(out / "training")
+training = study.training_times(out / "training")   # wall times from results/timings/train_<run>.json (no dep)
 save_and_show(fig_training_curves(study.training_curves(out / "training"), gens.stale_runs()),
               figures / "training_curves",
               captions.caption_training_curves(training, paper))

@@ -46,7 +46,7 @@ show_markdown(gens.summary())
 
 # %%
 rows = study.load_rows(out / "evaluation")
-training = study.training_times(out / "training")
+training = study.training_times(out / "training")   # wall times from results/timings/train_<run>.json (no dep)
 tables = study.study_tables(rows, config, paper, training)
 tables["search"] = study.search_table(out / "search")
 tables["training_times"] = training
@@ -55,7 +55,7 @@ tables["hyperparameters"] = study.hyperparameter_table(params, config.hyperparam
 tables["budgets"] = study.budget_table(params, training)
 plasticity = params.get("plasticity") or {}
 tables["run_times"] = study.stage_times(
-    training, study.load_eval_timings(out / "evaluation"),
+    training, study.load_eval_timings(out / "evaluation"),   # results/timings/eval_<eval>.json (no dep)
     study.read_json(Path(params["augment"]["results"]) / "timing.json"),   # its `dataset_run`
     study.read_json(timings_path("collect", out)),   # the data stages' times: apart from the data (no deps)
     extra=[*study.plasticity_times(study.read_json(timings_path("collect_plasticity", out)),

@@ -131,7 +131,8 @@ def test_a_train_and_an_eval_stage_regenerate_the_same_bytes(tmp_path, monkeypat
     a, b = roots
 
     run = assert_same_files(a / "runs" / "tiny", b / "runs" / "tiny")   # what the eval stages depend on
-    assert {"last.pt", "best.pt", "snapshot_8samples.pt", "metrics.csv", "snapshots.json", "run_config.json"} <= set(run)
+    assert {"last.pt", "best.pt", "snapshot_8samples.pt", "metrics.csv", "snapshots.json", "run_config.json"} \
+        <= set(run)
     assert not {"train.log", "timings.csv", "clock.json"} & set(run)
     training = assert_same_files(a / "results" / "training", b / "results" / "training")
     assert set(training) == {"tiny_metrics.csv", "tiny_summary.json", "tiny_run.json"}
@@ -144,6 +145,7 @@ def test_a_train_and_an_eval_stage_regenerate_the_same_bytes(tmp_path, monkeypat
     record = json.loads(evaluation["tiny_l1/eval_config.json"])
     assert record["checkpoint"] == "runs/tiny/best.pt"   # relative: the record names no folder of this machine
     # the times went apart, and they did differ: the comparisons above are not vacuous
-    for clock in ("runs/timings/tiny/clock.json", "results/timings/train_tiny.json", "results/timings/eval_tiny_l1.json"):
+    for clock in ("runs/timings/tiny/clock.json", "results/timings/train_tiny.json",
+                  "results/timings/eval_tiny_l1.json"):
         assert (a / clock).read_bytes() != (b / clock).read_bytes(), clock
     assert (a / "runs" / "timings" / "tiny" / "train.log").is_file()

@@ -45,12 +45,13 @@ def test_cli_reads_the_batch_size_from_the_run_record(tmp_path, capsys):
     out = tmp_path / "results" / "training"
     assert main(["train-summary", "r", "--metrics", str(run / "metrics.csv"), "--out", str(out)]) == 0
     assert pd.read_csv(out / "r_metrics.csv")["samples_seen"].tolist() == [200, 400, 600]
-    assert "wall_s" not in pd.read_csv(out / "r_metrics.csv") and "samples_per_s" not in pd.read_csv(out / "r_metrics.csv")
+    assert not {"wall_s", "samples_per_s"} & set(pd.read_csv(out / "r_metrics.csv"))
     summary = json.loads((out / "r_summary.json").read_text())
     assert summary["samples_seen"] == 600 and tuple(summary) == RUN_METRICS   # the DVC metrics stay numbers
     record = json.loads((out / "r_run.json").read_text())   # the machine, threads, precision: not a metric
     assert (record["machine"], record["num_threads"], record["precision"]) == (machine, 16, "bf16")
-    assert (record["samples"], record["steps"], record["frame_epochs"], record["trajectory_epochs"]) == (600, 150, 2.0, 50.0)
+    assert (record["samples"], record["steps"], record["frame_epochs"], record["trajectory_epochs"]) == \
+        (600, 150, 2.0, 50.0)
     assert record["snapshots"] == {"budget.pt": {"samples": 400, "step": 100}} and "wall_s" not in record
     assert sorted(p.name for p in out.iterdir()) == ["r_metrics.csv", "r_run.json", "r_summary.json"]  # no temporary
     # the times, from the older log's own clock columns, go apart: results/timings/train_r.json

@@ -4,7 +4,8 @@ Nothing in it is typed: success rates come from the evaluations' ``episodes.csv`
 and speeds from the stages' timing files, apart from the results they time (``timings/train_<run>.json``,
 ``timings/eval_<eval>.json``, the data stages' ``timings/<stage>.json``; an older generation's
 ``<run>_metrics.csv`` clock columns and ``evaluation/<eval>/timing.json``), the augmentation's
-``metrics.json`` and ``timing.json`` and the collections' ``collect_summary.json`` (sizes). The ``report`` stage rewrites it;
+``metrics.json`` and ``timing.json`` and the collections' ``collect_summary.json`` (sizes). The
+``report`` stage rewrites it;
 the README links to it instead of quoting numbers that would drift from the results.
 """
 
@@ -156,8 +157,9 @@ def render_summary(tables: Mapping[str, pd.DataFrame], scale: str) -> str:
         _md(tables["success"]),
         "## Whole activities", "", "Episodes that chain every task of an activity, and how many completed.", "",
         _md(tables["activities"]),
-        "## Training runs", "", "From `training/<run>_metrics.csv` (steps, best validation loss) and `timings/train_<run>.json` "
-        "(wall time, speed).", "",
+        "## Training runs", "",
+        "From `training/<run>_metrics.csv` (steps, best validation loss) and `timings/train_<run>.json` (wall time, "
+        "speed).", "",
         _md(tables["training"]),
         "## Evaluation speed", "", "From `timings/eval_<eval>.json` (the eval stages' times).", "",
         _md(tables["evaluation_speed"]),

@@ -315,7 +315,8 @@ def evaluate(config: EvalConfig, source, out_dir: str | os.PathLike, *,
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     image_size = config.image_size or DEFAULT_IMAGE_HW
-    record = {"method": source.method, "run": source.run, "checkpoint": recorded_path(getattr(source, "checkpoint", None)),
+    record = {"method": source.method, "run": source.run,
+              "checkpoint": recorded_path(getattr(source, "checkpoint", None)),
               "weights": getattr(source, "weights", None), "image_size": list(image_size), "horizon": config.horizon}
     identity = eval_identity(config)
     if restart_changed:
