@@ -6,7 +6,7 @@ import torch
 
 from roboagent_study.training.checkpoint import load_checkpoint, load_policy
 from roboagent_study.training.synthetic import SyntheticChunkDataset
-from roboagent_study.training.trainer import METRIC_COLUMNS, Trainer, TrainerConfig
+from roboagent_study.training.trainer import CLOCK, METRIC_COLUMNS, TIMINGS, Trainer, TrainerConfig, read_clock
 
 
 def _rows(run_dir):
@@ -16,18 +16,28 @@ def _rows(run_dir):
 
 def test_trains_and_writes_checkpoints_and_metrics(make_tiny_policy, datasets, tiny_trainer_config, tmp_path):
     train, val = datasets
-    result = Trainer(make_tiny_policy(), train, val, tiny_trainer_config(epochs=2), tmp_path).fit()
+    run, clock = tmp_path / "run", tmp_path / "timings"
+    result = Trainer(make_tiny_policy(), train, val, tiny_trainer_config(epochs=2), run, timings_dir=clock).fit()
     assert result.stop_reason == "epochs" and result.epoch == 2
     assert result.global_step == 2 * 3  # 10 samples, batch 4 -> 3 steps per epoch
-    assert (tmp_path / "last.pt").exists() and (tmp_path / "best.pt").exists()
-    rows = _rows(tmp_path)
+    assert (run / "last.pt").exists() and (run / "best.pt").exists()
+    rows = _rows(run)
     assert tuple(rows[0])[: len(METRIC_COLUMNS)] == METRIC_COLUMNS
     assert "train_l1" in rows[0] and "train_kld" in rows[0]
+    assert not {"wall_s", "samples_per_s"} & set(rows[0])   # the clock goes to the timings folder
     val_rows = [r for r in rows if r["val_loss"]]
     assert [int(r["epoch"]) for r in val_rows] == [0, 1]
-    assert all(float(r["samples_per_s"]) > 0 for r in rows if not r["val_loss"])
-    state = load_checkpoint(tmp_path / "last.pt")["trainer_state"]
+    with (clock / TIMINGS).open() as f:
+        times = list(csv.DictReader(f))
+    assert [r["step"] for r in times] == [r["step"] for r in rows]   # the same rows, timed
+    assert all(float(r["samples_per_s"]) > 0 for r, m in zip(times, rows) if not m["val_loss"])
+    assert sorted(p.name for p in clock.iterdir()) == [CLOCK, TIMINGS]   # (no progress lines asked for)
+    state = load_checkpoint(run / "last.pt")["trainer_state"]
     assert state["finished"] and state["global_step"] == 6
+    # the run's budget is steps, not minutes: no checkpoint holds the clock, clock.json does
+    assert state["wall_s"] is None and load_checkpoint(run / "best.pt")["trainer_state"]["wall_s"] is None
+    assert read_clock(clock)["last"] == {"step": 6, "wall_s": result.wall_s} and result.wall_s > 0
+    tmp_path = run
     assert result.best_metric == min(float(r["val_loss"]) for r in val_rows)
     best = load_checkpoint(tmp_path / "best.pt")
     assert "optimizer" not in best["trainer_state"] and best["trainer_state"]["best_metric"] == result.best_metric
@@ -48,6 +58,9 @@ def test_resume_reaches_the_same_weights(stop_at, make_tiny_policy, datasets, ti
     assert part.stop_reason == "time_budget" and part.global_step == stop_at
     result = Trainer(make_tiny_policy(seed=99), train, val, cfg, tmp_path / "resumed", resume=True).fit()
     assert result.global_step == 6
+    # the clock is not in the checkpoints (a step budget): the resumed run continues it from clock.json
+    assert load_checkpoint(tmp_path / "resumed" / "last.pt")["trainer_state"]["wall_s"] is None
+    assert result.wall_s > part.wall_s > 0 and read_clock(tmp_path / "resumed")["last"]["wall_s"] == result.wall_s
 
     a = load_checkpoint(tmp_path / "straight" / "last.pt")["state_dict"]
     b = load_checkpoint(tmp_path / "resumed" / "last.pt")["state_dict"]
@@ -62,7 +75,9 @@ def test_time_budget_stops_cleanly(make_tiny_policy, datasets, tiny_trainer_conf
     result = Trainer(make_tiny_policy(), train, val, tiny_trainer_config(epochs=50, time_budget_min=0.0), tmp_path).fit()
     assert result.stop_reason == "time_budget" and result.global_step == 1
     assert (tmp_path / "best.pt").exists()
-    assert load_checkpoint(tmp_path / "last.pt")["trainer_state"]["global_step"] == 1
+    state = load_checkpoint(tmp_path / "last.pt")["trainer_state"]
+    assert state["global_step"] == 1
+    assert state["wall_s"] == result.wall_s > 0   # a time budget: the weights follow the clock, which resume needs
 
 
 def test_max_steps_and_backbone_lr(make_tiny_policy, datasets, tiny_trainer_config, tmp_path):
