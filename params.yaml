@@ -54,10 +54,13 @@ policies:
     latent_dim: 32
     backbone_widths: [16, 32, 64, 128]   # a quarter-width ResNet-18 (paper: 64..512)
     dim_model: 256            # paper: 512
-    dim_feedforward: 1024     # paper: 3200
+    # feed-forward 512 and one decoder layer: the same L1 success at equal samples as 1024 / 3 layers on the
+    # ablation tasks, for fewer FLOPs a sample (results/benchmarks/levers.json; the release's decoder
+    # effectively has one layer too: MTACTConfig.first_layer_only_bug)
+    dim_feedforward: 512      # paper: 3200
     n_heads: 8
     n_encoder_layers: 2       # paper: 4
-    n_decoder_layers: 3       # paper: 7
+    n_decoder_layers: 1       # paper: 7
     n_vae_encoder_layers: 2
     dropout: 0.1
     temporal_agg_k: 0.01
@@ -68,10 +71,10 @@ policies:
     latent_dim: 32
     backbone_widths: [16, 32, 64, 128]
     dim_model: 256
-    dim_feedforward: 1024
+    dim_feedforward: 512
     n_heads: 8
     n_encoder_layers: 2
-    n_decoder_layers: 3
+    n_decoder_layers: 1
     n_vae_encoder_layers: 2
     dropout: 0.1
     temporal_agg_k: 0.01

@@ -3,9 +3,10 @@
 Each lever is a variant of the ablation recipe (``runs.abl_base`` of params.yaml: MT-ACT on the
 8 ablation tasks) that changes the policy or the trainer. Every variant trains on the same data,
 is evaluated on the same L1 episodes (task, scene seed) and is compared with the base variant
-paired by episode. A variant's cost is its samples over its samples/s on a quiet machine,
-measured by ``speed`` below: each variant's training step timed in a process of its own, in
-alternating rounds, so the machine's load hits every variant alike. The learning runs
+paired by episode. A variant's cost is its samples over its samples/s, measured by ``speed``
+below: each variant's training step timed in a process of its own, in alternating rounds, so
+the machine's load hits every variant alike (the table takes each variant's best round, the
+least disturbed on a shared machine), and its FLOPs per sample (counted, the same anywhere). The learning runs
 themselves may share the machine (their success does not depend on its load).
 
 ::
@@ -76,7 +77,9 @@ def lever_table(root: str | os.PathLike, base: str = "base", level: str = "L1") 
     ``root/speed.json`` has it, its quiet samples/s and the CPU-minutes its samples cost."""
     root = Path(root)
     speed = _read_json(root / "speed.json") if (root / "speed.json").exists() else {}
-    rates = (speed.get("samples_per_s") or {})
+    # the best round of each: on a shared machine the least disturbed one is the most repeatable
+    rates = (speed.get("best_samples_per_s") or speed.get("samples_per_s") or {})
+    flops = (speed.get("flops_per_sample") or {})
     episodes: dict[str, pd.DataFrame] = {}
     for d in sorted((root / "evals").glob("*/episodes.csv")):
         rows = pd.read_csv(d)
@@ -93,6 +96,8 @@ def lever_table(root: str | os.PathLike, base: str = "base", level: str = "L1") 
         if name != base:
             d = difference(rows, episodes[base])
             row.update(vs_base=d.diff, vs_base_low=d.lo, vs_base_high=d.hi, vs_base_paired=d.paired)
+        if flops.get(name):
+            row["gflop_per_sample"] = flops[name] / 1e9
         sps = rates.get(name)
         if sps:
             row["quiet_samples_per_s"] = sps
@@ -112,7 +117,7 @@ def _time_variant(conn, params: Mapping[str, Any], trainer: Mapping[str, Any], t
     recipe = _Recipe(params, trainer.get("precision", "auto"), bool(trainer.get("channels_last", False)),
                      int(trainer.get("batch_size", 8)))
     recipe.steps(1)
-    conn.send(recipe.precision)
+    conn.send((recipe.precision, recipe.flops_per_sample()))
     while (n := conn.recv()) is not None:
         conn.send(recipe.steps(n))
 
@@ -135,7 +140,9 @@ def measure_speed(root: str | os.PathLike, names: Sequence[str], threads: int = 
                             daemon=True)
             p.start()
             workers[name] = (p, parent)
-        precision = {name: conn.recv() for name, (_, conn) in workers.items()}
+        first = {name: conn.recv() for name, (_, conn) in workers.items()}
+        precision = {name: p for name, (p, _) in first.items()}
+        flops = {name: f for name, (_, f) in first.items()}
         samples: dict[str, list[float]] = {name: [] for name in names}
         t0 = time.time()
         for _ in range(rounds):
@@ -150,7 +157,9 @@ def measure_speed(root: str | os.PathLike, names: Sequence[str], threads: int = 
                 pass
             p.join(timeout=10)
     out = {"machine": machine_info(), "threads": threads, "rounds": samples, "precision": precision,
+           "flops_per_sample": flops,
            "samples_per_s": {n: statistics.median(v) for n, v in samples.items()},
+           "best_samples_per_s": {n: max(v) for n, v in samples.items()},
            "seconds": round(time.time() - t0)}
     _write_json(root / "speed.json", out)
     return out
@@ -161,9 +170,9 @@ def markdown(table: Mapping[str, Any]) -> list[str]:
     def pct(x):
         return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{100 * x:.1f}"
 
-    lines = ["| variant | policy / trainer change | samples | frame-epochs | quiet samples/s | CPU-min | "
+    lines = ["| variant | policy / trainer change | samples | frame-epochs | GFLOP/sample | samples/s | CPU-min | "
              f"{table['level']} success [95%] | vs {table['base']} (paired, points) |",
-             "|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|"]
     base = next(v for v in table["variants"] if v["variant"] == table["base"])
     for v in table["variants"]:
         change = {k: x for k, x in v["policy"].items() if base["policy"].get(k) != x}
@@ -174,7 +183,9 @@ def markdown(table: Mapping[str, Any]) -> list[str]:
         sps = v.get("quiet_samples_per_s")
         lines.append(
             f"| {v['variant']} | {', '.join(f'{k}={x}' for k, x in change.items()) or '(base)'} | "
-            f"{v['samples']:,} | {v['frame_epochs']:.2f} | {'n/a' if not sps else f'{sps:.1f}'} | "
+            f"{v['samples']:,} | {v['frame_epochs']:.2f} | "
+            f"{'n/a' if not v.get('gflop_per_sample') else format(v['gflop_per_sample'], '.2f')} | "
+            f"{'n/a' if not sps else f'{sps:.1f}'} | "
             f"{'n/a' if not sps else format(v['cpu_minutes'], '.1f')} | {pct(v['success'])}% "
             f"[{pct(v['ci_low'])}, {pct(v['ci_high'])}] ({v['successes']}/{v['episodes']}) | {vs} |")
     return lines
