@@ -80,3 +80,17 @@ def test_summary_of_nothing_says_so(tmp_path):
     params = {"scale": "default", "augment": {"results": str(tmp_path / "none")}, "collect": {"out": str(tmp_path)}}
     text = summary.write_summary(tmp_path, params).read_text()
     assert text.count(f"_{summary.NONE}_") == 6 and "0.0 minutes" in text
+
+
+def test_the_repro_calls_table_reads_old_and_new_rows(tmp_path):
+    from roboagent_study.analysis.summary import repro_calls_table
+    from roboagent_study.repro import append_call
+
+    path = tmp_path / "calls.csv"
+    path.write_text("start_utc,end_utc,wall_s,rc,args\n2026-01-01T00:00:00Z,2026-01-01T01:00:00Z,3600,0,\n")
+    append_call(path, {"start_utc": "2026-01-02T00:00:00Z", "wall_s": 600, "rc": 0, "args": "",
+                       "cpu_kind": "AMD EPYC (AVX-512 BF16)", "precision": "bf16", "train_samples_per_s": 101.5,
+                       "env_steps_per_s": 70.2})
+    t = repro_calls_table(path)
+    assert list(t["minutes"]) == ["60.0", "10.0"] and list(t["machine"]) == ["", "AMD EPYC (AVX-512 BF16)"]
+    assert repro_calls_table(tmp_path / "none.csv").empty

@@ -34,7 +34,7 @@ def folder(tmp_path):
 
 def test_note_shows_the_figures_of_the_files(folder):
     text = render_note(folder)
-    assert "| `training.json` | 2 | bf16, batch 32, channels_last | 30.2 | 90.8 | **3.00** | 1.78 |" in text
+    assert "| `training.json` | not recorded | 2 | bf16, batch 32, channels_last | 30.2 | 90.8 | **3.00** | 1.78 |" in text
     assert "| 1.25 |" in text  # the load average recorded with the run
     assert "150.5 samples/s, against the recipe's 90.8" in text
     assert "**2.00**" in text and "wrist 0.2231" in text
@@ -81,3 +81,20 @@ def test_a_recipe_comparison_is_built_from_runs_and_evaluations_and_rendered(tmp
     text = render_note(out)
     assert "## MT-ACT's learning rate (`recipe_mt_act_lr.json`)" in text
     assert "| lr 5e-4 | auto, batch 32, lr 0.0005, warm-up 100 | 458 | 14,614 | 0.240 | 18/40 [" in text
+
+
+def test_note_renders_the_lever_table(tmp_path):
+    from roboagent_study.evaluation.benchmark_note import render_note
+
+    variant = {"samples": 24000, "frame_epochs": 2.7, "episodes": 80, "successes": 54, "success": 0.675,
+               "ci_low": 0.566, "ci_high": 0.768, "policy": {"n_decoder_layers": 3}, "trainer": {"lr": 5e-4}}
+    table = {"level": "L1", "base": "base", "speed_machine": {"cpu_kind": "AMD EPYC (AVX-512 BF16)"},
+             "speed_threads": 2,
+             "variants": [{"variant": "base", **variant},
+                          {"variant": "dec1", **variant, "policy": {"n_decoder_layers": 1}, "vs_base": -0.0375,
+                           "vs_base_low": -0.118, "vs_base_high": 0.044, "gflop_per_sample": 1.47,
+                           "quiet_samples_per_s": 50.0, "cpu_minutes": 8.0}]}
+    (tmp_path / "levers.json").write_text(json.dumps(table))
+    text = render_note(tmp_path)
+    assert "## Training levers side by side" in text and "AMD EPYC (AVX-512 BF16)" in text
+    assert "| dec1 | n_decoder_layers=1 | 24,000 | 2.70 | 1.47 | 50.0 | 8.0 | 67.5% [56.6, 76.8] (54/80) | -3.8 [-11.8, +4.4] |" in text

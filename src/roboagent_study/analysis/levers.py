@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import math
 import os
 import statistics
 import sys
@@ -35,6 +34,7 @@ from typing import Any
 
 import pandas as pd
 
+from ..evaluation.benchmark_note import levers_markdown as markdown
 from ..machine import machine_info
 from .stats import Rate, difference
 
@@ -163,32 +163,6 @@ def measure_speed(root: str | os.PathLike, names: Sequence[str], threads: int = 
            "seconds": round(time.time() - t0)}
     _write_json(root / "speed.json", out)
     return out
-
-
-def markdown(table: Mapping[str, Any]) -> list[str]:
-    """The table as markdown lines (rates in %, differences in points)."""
-    def pct(x):
-        return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{100 * x:.1f}"
-
-    lines = ["| variant | policy / trainer change | samples | frame-epochs | GFLOP/sample | samples/s | CPU-min | "
-             f"{table['level']} success [95%] | vs {table['base']} (paired, points) |",
-             "|---|---|---|---|---|---|---|---|---|"]
-    base = next(v for v in table["variants"] if v["variant"] == table["base"])
-    for v in table["variants"]:
-        change = {k: x for k, x in v["policy"].items() if base["policy"].get(k) != x}
-        change.update({k: x for k, x in v["trainer"].items()
-                       if k not in ("max_steps",) and base["trainer"].get(k) != x})
-        vs = "" if v["variant"] == table["base"] else (
-            f"{100 * v['vs_base']:+.1f} [{100 * v['vs_base_low']:+.1f}, {100 * v['vs_base_high']:+.1f}]")
-        sps = v.get("quiet_samples_per_s")
-        lines.append(
-            f"| {v['variant']} | {', '.join(f'{k}={x}' for k, x in change.items()) or '(base)'} | "
-            f"{v['samples']:,} | {v['frame_epochs']:.2f} | "
-            f"{'n/a' if not v.get('gflop_per_sample') else format(v['gflop_per_sample'], '.2f')} | "
-            f"{'n/a' if not sps else f'{sps:.1f}'} | "
-            f"{'n/a' if not sps else format(v['cpu_minutes'], '.1f')} | {pct(v['success'])}% "
-            f"[{pct(v['ci_low'])}, {pct(v['ci_high'])}] ({v['successes']}/{v['episodes']}) | {vs} |")
-    return lines
 
 
 def main(argv: Sequence[str] | None = None) -> int:

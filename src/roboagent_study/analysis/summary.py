@@ -69,9 +69,33 @@ def training_table(training_dir: str | os.PathLike) -> pd.DataFrame:
         s = m["samples_per_s"].dropna() if "samples_per_s" in m else pd.Series(dtype=float)
         speed.append(float(s.median()) if len(s) else float("nan"))
     return pd.DataFrame({"run": times["run"], "steps": times["steps"],
+                         "samples": [_num(v, 0) for v in times["samples"]],
+                         "frame-epochs": [_num(v, 2) for v in times["epochs_seen"]],
+                         "trajectory-epochs (paper: 2,000)": [_num(v, 1) for v in times["trajectory_epochs"]],
                          "minutes": [_num(w / 60, 2) for w in times["wall_s"]],
                          "samples/s": [_num(s) for s in speed],
+                         "machine": [str(k) if isinstance(k, str) else "" for k in times["cpu_kind"]],
+                         "precision": [str(k) if isinstance(k, str) else "" for k in times["precision"]],
                          "best val loss": [_num(v, 4) for v in times["best_val_loss"]]})
+
+
+REPRO_CALLS = Path("results/repro_calls.csv")
+
+
+def repro_calls_table(path: str | os.PathLike = REPRO_CALLS) -> pd.DataFrame:
+    """The ``make repro`` calls recorded so far (``roboagent_study.repro``): start, wall minutes, exit
+    status, arguments and the machine each ran on (the call that writes this summary is not among them:
+    its row is appended when it ends)."""
+    cols = ["start (UTC)", "minutes", "rc", "args", "machine", "precision", "MT-ACT samples/s", "env steps/s"]
+    path = Path(path)
+    if not path.exists():
+        return pd.DataFrame(columns=cols)
+    calls = pd.read_csv(path, keep_default_na=False)
+    get = lambda c: calls[c] if c in calls else [""] * len(calls)  # noqa: E731 (older files lack the machine)
+    return pd.DataFrame({"start (UTC)": calls["start_utc"], "minutes": [_num(float(w) / 60, 1) for w in calls["wall_s"]],
+                         "rc": calls["rc"], "args": calls["args"], "machine": get("cpu_kind"),
+                         "precision": get("precision"), "MT-ACT samples/s": get("train_samples_per_s"),
+                         "env steps/s": get("env_steps_per_s")}, columns=cols)
 
 
 def evaluation_speed_table(timings: Mapping[str, Mapping]) -> pd.DataFrame:
@@ -132,7 +156,7 @@ def summary_tables(results_dir: str | os.PathLike, params: Mapping[str, Any]) ->
     return {"success": success_table(rows), "activities": activity_table(rows),
             "training": training_table(root / "training"), "evaluation_speed": evaluation_speed_table(timings),
             "augmentation": augmentation_table(aug), "collection": collection_table(collects),
-            "stage_times": stages}
+            "stage_times": stages, "repro_calls": repro_calls_table()}
 
 
 def _merged(*parts: Mapping | None) -> dict | None:
@@ -169,7 +193,10 @@ def render_summary(tables: Mapping[str, pd.DataFrame], scale: str) -> str:
         "`timings/<stage>.json` (the last call).", "",
         _md(tables["collection"]),
         "## Run time", "",
-        f"The measured stages took {total / 60:.1f} minutes in all (per stage: `tables/run_times.csv`).", ""])
+        f"The measured stages took {total / 60:.1f} minutes in all (per stage: `tables/run_times.csv`). The "
+        "`make repro` calls recorded so far (`repro_calls.csv`; the call writing this file is appended when it "
+        "ends), with the machine each ran on and its benchmark:", "",
+        _md(tables.get("repro_calls", pd.DataFrame()))])
 
 
 def write_summary(results_dir: str | os.PathLike, params: Mapping[str, Any]) -> Path:

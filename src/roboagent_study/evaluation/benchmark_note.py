@@ -17,9 +17,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import statistics
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -54,16 +55,17 @@ def training_section(files: Sequence[Path]) -> list[str]:
     out = ["## Training (`python -m roboagent_study.training.benchmark --json`)", "",
            "The baseline is fp32, batch 8, NCHW, with torch's stock attention and dropout (the trainer",
            "as it was); the recipe is `params.yaml`'s trainer section. Both are timed in alternating",
-           "rounds in one process (medians over the rounds).", "",
-           "| file | threads | recipe | baseline samples/s | recipe samples/s | ratio | GFLOP/sample | peak share (baseline / recipe) | load avg |",
-           "|---|---|---|---|---|---|---|---|---|"]
+           "rounds (medians over the rounds), each in a process of its own where the file says `isolated`.", "",
+           "| file | machine | threads | recipe | baseline samples/s | recipe samples/s | ratio | GFLOP/sample | peak share (baseline / recipe) | load avg |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
     for f in files:
         r = _load(f)
         _need(r, ("baseline_samples_per_s", "samples_per_s", "ratio", "recipe", "threads", "flops_per_sample"), f)
         rec = r["recipe"]
         recipe = f"{rec.get('precision_resolved')}, batch {rec.get('batch_size')}" + (
             ", channels_last" if rec.get("channels_last") else "")
-        out.append(f"| `{f.name}` | {r['threads']} | {recipe} | {r['baseline_samples_per_s']:.1f} | "
+        machine = (r.get("machine") or {}).get("cpu_kind", "not recorded")
+        out.append(f"| `{f.name}` | {machine} | {r['threads']} | {recipe} | {r['baseline_samples_per_s']:.1f} | "
                    f"{r['samples_per_s']:.1f} | **{r['ratio']:.2f}** | {r['flops_per_sample'] / 1e9:.2f} | "
                    f"{_pct(r.get('baseline_peak_fraction'))} / {_pct(r.get('recipe_peak_fraction'))} | {_load_avg(r)} |")
     for f in files:
@@ -142,6 +144,46 @@ def recipe_section(path: Path) -> list[str]:
     return out + ["", "The curves (`train_curve`, `val_curve`: loss against wall seconds) are in the file.", ""]
 
 
+def levers_markdown(table: Mapping[str, Any]) -> list[str]:
+    """The table as markdown lines (rates in %, differences in points)."""
+    def pct(x):
+        return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{100 * x:.1f}"
+
+    lines = ["| variant | policy / trainer change | samples | frame-epochs | GFLOP/sample | samples/s | CPU-min | "
+             f"{table['level']} success [95%] | vs {table['base']} (paired, points) |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    base = next(v for v in table["variants"] if v["variant"] == table["base"])
+    for v in table["variants"]:
+        change = {k: x for k, x in v["policy"].items() if base["policy"].get(k) != x}
+        change.update({k: x for k, x in v["trainer"].items()
+                       if k not in ("max_steps",) and base["trainer"].get(k) != x})
+        vs = "" if v["variant"] == table["base"] else (
+            f"{100 * v['vs_base']:+.1f} [{100 * v['vs_base_low']:+.1f}, {100 * v['vs_base_high']:+.1f}]")
+        sps = v.get("quiet_samples_per_s")
+        lines.append(
+            f"| {v['variant']} | {', '.join(f'{k}={x}' for k, x in change.items()) or '(base)'} | "
+            f"{v['samples']:,} | {v['frame_epochs']:.2f} | "
+            f"{'n/a' if not v.get('gflop_per_sample') else format(v['gflop_per_sample'], '.2f')} | "
+            f"{'n/a' if not sps else f'{sps:.1f}'} | "
+            f"{'n/a' if not sps else format(v['cpu_minutes'], '.1f')} | {pct(v['success'])}% "
+            f"[{pct(v['ci_low'])}, {pct(v['ci_high'])}] ({v['successes']}/{v['episodes']}) | {vs} |")
+    return lines
+
+
+def levers_section(path: Path) -> list[str]:
+    table = _load(path)
+    _need(table, ("level", "base", "variants"), path)
+    m = table.get("speed_machine") or {}
+    return ["## Training levers side by side (`levers.json`, issue 31)", "",
+            "MT-ACT on the 8 ablation tasks (`runs.abl_base`'s recipe and data: 20 demonstrations a task, x1.5 "
+            "for Pick / Place, 2 augmented copies of 40% of them), one change a variant, every variant trained "
+            "the same samples and evaluated on the same L1 episodes (10 a task), paired with the base "
+            "(`python -m roboagent_study.analysis.levers`). GFLOP/sample is counted (the same on any machine); "
+            f"samples/s is each variant's best round on {m.get('cpu_kind', 'n/a')}, {table.get('speed_threads')} "
+            "threads, all variants timed in alternating rounds, one process each, on a machine shared with other "
+            "work; CPU-min = samples / samples/s.", "", *levers_markdown(table), ""]
+
+
 def render_note(folder: str | Path) -> str:
     """The note's Markdown from the result files in ``folder``."""
     folder = Path(folder)
@@ -163,6 +205,8 @@ def render_note(folder: str | Path) -> str:
         parts += sim_section(sim)
     if (folder / "eval_speed.json").exists():
         parts += eval_speed_section(folder / "eval_speed.json")
+    if (folder / "levers.json").exists():
+        parts += levers_section(folder / "levers.json")
     return "\n".join(parts).rstrip() + "\n"
 
 
