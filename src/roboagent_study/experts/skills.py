@@ -43,6 +43,12 @@ def _jit(ctx, scale=1.0) -> np.ndarray:
 
 
 SAFE_Z = 0.22  # end-effector height at which a held object clears every fixture
+#: Carry speed (m/s) of a bowl held by its lug. The finger pads overhang the lug's outer end
+#: and squeeze it out of the grip: carried, the bowl creeps along the lug away from the hand
+#: (2 cm over a carry to the oven at 0.18 m/s) until the pads slip off its end. Carried
+#: slower it creeps less, and the IK's pull towards its rest posture has more steps to keep
+#: the wrist off its limits (collect lost 3 of 23 Slide-in attempts at 0.18 m/s).
+BOWL_CARRY_SPEED = 0.12
 
 
 def transit(ctx: ExpertContext, target: np.ndarray, yaw: float, grip: float, pitch: float = 0.0,
@@ -206,8 +212,8 @@ def place(ctx: ExpertContext, obj: str, target_base: np.ndarray, drop: float = 0
     # fingertips that reach below a flat object stop at the surface: release from there
     down[2] = max(down[2], target_base[2] + FINGERTIP_DEPTH * np.cos(pitch) + 0.004)
     above = above + _jit(ctx)
-    # a bowl held by its lug swings: carry it gently
-    yield from transit(ctx, above, yaw, CLOSED, pitch, speed=0.13 if shape(obj) == "bowl" else 0.2)  # over the target
+    # a bowl held by its lug swings and creeps out of the fingers: carry it gently
+    yield from transit(ctx, above, yaw, CLOSED, pitch, speed=BOWL_CARRY_SPEED if shape(obj) == "bowl" else 0.2)  # over the target
     yield Move(down, yaw, CLOSED, 0.08, pitch)                # lower until it touches
     yield Grip(release, 2)                                    # release
     yield Move(down - _axis(yaw, pitch) * 0.06 + UP * 0.04, yaw, release, 0.15, pitch)  # back off
@@ -266,7 +272,8 @@ def slide_in(ctx: ExpertContext, obj: str = "bowl") -> Iterator:
     inside = oven_point(w, depth, 0.0, OVEN_TRAY_Z + 0.004) + _jit(ctx) * np.array([0.5, 1, 0])
     front = oven_point(w, OVEN_FRONT - 0.12, inside[1] - w.fixture_pos("oven")[1], OVEN_TRAY_Z + 0.02)
     ee_front, yaw = carry_pose(ctx, obj, front + UP * 0.03, obj_yaw)
-    yield from transit(ctx, ee_front, yaw, CLOSED, pitch, speed=0.18)     # in front of the opening
+    carry = BOWL_CARRY_SPEED if bowl else 0.18
+    yield from transit(ctx, ee_front, yaw, CLOSED, pitch, speed=carry)    # in front of the opening
     ee_in, _ = carry_pose(ctx, obj, inside + UP * 0.012, obj_yaw)
     yield Move(ee_in, yaw, CLOSED, 0.12, pitch)                           # slide it in
     yield Move(ee_in - UP * 0.012, yaw, CLOSED, 0.06, pitch)              # set it on the tray
