@@ -34,7 +34,7 @@ def test_the_check_reads_the_collect_config_that_collect_runs_with(tmp_path, mon
                       "  scenes: [2, 4]\nprofiles:\n  smoke:\n    collect: {demos_per_task: 3}\n")
     seen = {}
 
-    def fake_collect(cfg, progress=True):
+    def fake_collect(cfg, progress=True, timings=None):   # data.collect.collect's signature
         seen["cfg"] = cfg
         return {"per_task": {}}
     monkeypatch.setattr("roboagent_study.data.collect.collect", fake_collect)
@@ -107,3 +107,14 @@ def test_the_experts_set_down_within_their_rules_on_collects_attempts():
     table = collect_check(collect_sessions(cfg), sample=3, workers=1, progress=False)
     assert {r["task"]: r["successes"] for r in table} == {t: 3 for t in PLACING_TRAIN_TASKS}
     assert np.all([r["attempts"] == 3 for r in table])
+
+
+#: collect's slide_in_bowl attempts (scene, seed) the expert failed when it carried the bowl by its
+#: lug at 0.18 m/s: the bowl slid off the fingers (twice carried, once sliding in) after the wrist
+#: wound onto its limit or the pads crept to the lug's end.
+SLIDE_IN_BOWL_LOST = [(4, 892337), (5, 575809), (10, 988611)]
+
+
+def test_the_slide_in_expert_keeps_the_bowl_on_the_attempts_it_lost(world):
+    rows = [collect_attempt("slide_in_bowl", scene, seed, world) for scene, seed in SLIDE_IN_BOWL_LOST]
+    assert [r["success"] for r in rows] == [True] * len(rows), rows
