@@ -95,9 +95,8 @@ stages:
       - src/roboagent_study/data
     outs:
       - data/roboset_sim
-    metrics:                    # wall time, demonstrations per minute (read by the report; no stage's dep)
-      - results/timings/collect.json:
-          cache: false
+      - results/timings/collect.json:   # wall time, demonstrations per minute (read by the report; no stage's
+          cache: false                  # dep; not a DVC metric: times would crowd dvc exp show)
 
   dataset_report:
     cmd: roboagent-study notebook 01_dataset
@@ -197,7 +196,6 @@ stages:
       - src/roboagent_study/data
     outs:
       - data/plasticity
-    metrics:
       - results/timings/collect_plasticity.json:
           cache: false
 

@@ -39,15 +39,14 @@ def _study(root: Path, workers: int) -> Path:
     from roboagent_study.data.collect import CollectConfig, collect
     from roboagent_study.notebooks import run_notebook
 
-    shutil.copytree(REPO / "notebooks", root / "notebooks", ignore=shutil.ignore_patterns("lab"))
+    shutil.copytree(REPO / "notebooks", root / "notebooks", ignore=shutil.ignore_patterns("lab"), symlinks=True)
     shutil.copy(REPO / "params.yaml", root / "params.yaml")
     data = root / "data" / "roboset_sim"      # the params' collect.out, relative to the study's root
     collect(CollectConfig(out=str(data), tasks=TASKS, demos_per_task=1, scenes=[1], image_size=(16, 24),
                           depth=True, workers=workers), progress=False, timings=root / "timings" / "collect.json")
     augment_dataset(data, root / "data" / "augmented", AugmentConfig(n=1, workers=1), progress=False,
                     log=root / "timings" / "augment.json")
-    run_notebook("01_dataset", {"params_file": "params.yaml"}, notebooks_dir=str(root / "notebooks"),
-                 out_dir=str(root / "build" / "notebooks"))
+    run_notebook("01_dataset", {"params_file": "params.yaml"}, root=root)   # no DVC project there: in place
     return root
 
 

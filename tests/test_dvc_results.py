@@ -66,6 +66,7 @@ def _committed_evals() -> list[str]:
     return names
 
 
+@pytest.mark.committed_results
 def test_committed_evaluation_metrics_are_the_success_rates_recomputed_from_the_rows():
     for name in _committed_evals():
         folder = RESULTS / "evaluation" / name
@@ -120,6 +121,7 @@ def _metric_columns(path: str) -> list[str]:
     return list(_leaves(json.loads(file.read_text())))
 
 
+@pytest.mark.committed_results
 def test_dvc_exp_show_has_a_readable_number_of_metric_columns_with_every_evaluations_success():
     files = _declared_metric_files()
     evals = [f"results/evaluation/{e}/summary.json" for e in _params()["evals"]]
@@ -134,6 +136,7 @@ def test_dvc_exp_show_has_a_readable_number_of_metric_columns_with_every_evaluat
     assert successes == sum(len(columns[f]) for f in evals) >= len(evals)
 
 
+@pytest.mark.committed_results
 def test_committed_training_metrics_are_the_runs_final_numbers():
     for run in _runs():
         metrics = json.loads((RESULTS / "training" / f"{run}_summary.json").read_text())

@@ -88,6 +88,7 @@ def test_jupytext_scripts_open_as_notebooks(lab):
     assert settings["schema"]["properties"]["defaultViewers"]["default"].get("python") == "Jupytext Notebook"
 
 
+@pytest.mark.committed_results
 def test_the_executed_notebooks_open_beside_the_sources_with_their_figures(lab):
     url, _ = lab
     listing = {e["name"]: e for e in _get(f"{url}/api/contents/notebooks")["content"]}

@@ -6,6 +6,7 @@ import subprocess
 from collections import Counter
 from pathlib import Path
 
+import pytest
 import yaml
 
 from roboagent_study.analysis import study_figs
@@ -109,6 +110,7 @@ def test_check_written_names_what_a_notebook_forgot(tmp_path):
     assert check_written("05_ablations", tmp_path) == files
 
 
+@pytest.mark.committed_results
 def test_every_notebook_stage_commits_its_executed_copy():
     """The executed notebooks a fresh clone shows (``notebooks.committed_copy``): declared, in git, under the
     caps, every code cell run without an error, no path of the machine, figures inline.

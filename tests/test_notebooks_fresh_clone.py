@@ -18,7 +18,7 @@ from roboagent_study import notebooks
 REPO = Path(__file__).resolve().parents[1]
 SRC = Path(notebooks.__file__).resolve().parents[1]
 #: The notebooks that need a data set the clone lacks (the stage's own error says which).
-NEED_DATA = {"01_dataset": "data/roboset_sim", "02_augmentation": "augment_log.json is missing"}
+NEED_DATA = {"01_dataset": "data/roboset_sim", "02_augmentation": "augment.json is missing"}
 pytestmark = pytest.mark.slow  # seven kernels on the committed results (a few minutes on 2 cores)
 
 

@@ -354,14 +354,21 @@ def test_exp_show_has_every_evaluations_success_and_the_comparison_fits(smoke_ex
         assert leaves and all(k.endswith("success") for k in leaves) and all(
             isinstance(v, (int, float)) for v in leaves.values()), (name, leaves)   # intervals: tables.json
     header = smoke_experiment.table.splitlines()[0].split(",")
+    others = [c for c in header if not c.endswith("success")]
+    assert others[:3] == ["Experiment", "rev", "typ"] and others[-1] == "scale", header
+    assert len(header) < 150
+    assert {f"results/evaluation/{n}/summary.json:L1.success" for n in ("mt_act", "vil", "abl_base")} <= set(header)
+
+
+@pytest.mark.committed_results  # the comparison also lists the keys that only the committed (baseline) row has
+def test_the_comparison_shows_only_the_changed_param_success_and_augmentation_numbers(smoke_experiment):
+    exp = _experiment(smoke_experiment.show, "smoke")
+    metrics = {f: dict(_leaves(m.get("data") or {})) for f, m in exp["metrics"].items()}
+    header = smoke_experiment.table.splitlines()[0].split(",")
     # the param the experiment changed beside success rates (and the augmentation's headline numbers, whose
     # keys name no file); the dependencies' hashes and the runs' final numbers are dropped
     others = [c for c in header if not c.endswith("success")]
-    augmentation = set(metrics["results/augmentation/metrics.json"])
-    assert others[:3] == ["Experiment", "rev", "typ"] and others[-1] == "scale", header
-    assert set(others[3:-1]) <= augmentation, header
-    assert len(header) < 150
-    assert {f"results/evaluation/{n}/summary.json:L1.success" for n in ("mt_act", "vil", "abl_base")} <= set(header)
+    assert set(others[3:-1]) <= set(metrics["results/augmentation/metrics.json"]), header
 
 
 def test_dvc_plots_show_renders_the_experiments_results(smoke_experiment):
