@@ -190,15 +190,18 @@ budgets:
 # trains one run per seed (the first in runs/<run>, the others in runs/<run>/seed<k>; evaluate
 # them with an eval of `checkpoint: seed<k>/best.pt` and list them in `report.seeds`).
 runs:
-  # the universal policy: it trains on past the main budget to `train_to` (150k samples, ~25 min at ~100
+  # the universal policy: it trains on past the main budget to `train_to` (200k samples, ~32 min at ~105
   # samples/s) and keeps budget.pt, its weights at the main budget, which the equal-budget comparisons
-  # evaluate (evals.mt_act_budget); its snapshots by samples seen (15k, 60k) with budget.pt and the final
-  # weights are the training-time sweep (report.training_time), the same run's weights at 4 points.
+  # evaluate (evals.mt_act_budget); its snapshots by samples seen (15k, 60k, 120k) with budget.pt and the final
+  # weights are the training-time sweep (report.training_time), the same run's weights at 5 points. 200k: a
+  # side run of this recipe on the 38 tasks (no augmented copies, cosine over 60k, L1 x 3 a task) measured
+  # 9% at 15k, 26% at 30k, 40% at 60k samples (+17.5 and +14.0 points a doubling), so 60% needs about 3 more
+  # doublings' worth of the first two
   # MT-ACT's learning rate: 5e-4 against the trainer's 2e-4 and stem_maxpool off, each trained 9 min side by
   # side on the 8 ablation tasks' demonstrations: L1 18/40 against 4/40 and 0/40 (notes in
   # results/benchmarks/NOTE.md); every MT-ACT and single-task ACT run takes it (&act_trainer)
-  mt_act: {policy: mt_act, budget: main, train_to: {samples: 150000},
-           trainer: {lr: 5.0e-4, snapshot_samples: [15000, 60000]}}
+  mt_act: {policy: mt_act, budget: main, train_to: {samples: 200000},
+           trainer: {lr: 5.0e-4, snapshot_samples: [15000, 60000, 120000]}}
   mt_act_noaug: {policy: mt_act, budget: main, data: {augmented_copies: 0}, trainer: &act_trainer {lr: 5.0e-4}}
   # baselines (paper: VIL and RT-1 without augmentation, CACTI with its scene augmentations)
   vil: {policy: vil, budget: main, data: {augmented_copies: 0}, trainer: {lr: 3.0e-4}}
@@ -292,10 +295,11 @@ evals:
   cacti: {run: cacti, tasks_by_level: {<<: *main_l2}, episodes: 3}
   rt1: {run: rt1, tasks_by_level: {<<: *main_l2}, episodes: 3}
   bet: {run: bet, tasks_by_level: {<<: *main_l2}, episodes: 3}
-  # success against training: the universal policy's weights at 15k and 60k samples seen (with budget.pt
-  # at 30k and the final 150k: report.training_time), on the first 3 of its 10 episodes of every task
+  # success against training: the universal policy's weights at 15k, 60k and 120k samples seen (with
+  # budget.pt at 30k and the final 200k: report.training_time), on the first 3 of its 10 episodes of every task
   mt_act_15k: {run: mt_act, checkpoint: snapshot_15000samples.pt, levels: [L1], episodes: 3, videos_per_level: 0}
   mt_act_60k: {run: mt_act, checkpoint: snapshot_60000samples.pt, levels: [L1], episodes: 3, videos_per_level: 0}
+  mt_act_120k: {run: mt_act, checkpoint: snapshot_120000samples.pt, levels: [L1], episodes: 3, videos_per_level: 0}
   mt_act_robustness: {run: mt_act, levels: [L1], tasks: [$heat_soup], episodes: 5,
                       conditions: [none, blocked_1, blocked_2, blocked_3, perturbed], videos_per_level: 1}
   mt_act_activities: {run: mt_act, levels: [L1], tasks: [], activities: all, episodes: 5, videos_per_level: 1}
@@ -353,7 +357,8 @@ report:
   hyperparameter_runs: [mt_act, rt1]
   # minutes -> eval (L1); final: the run's measured minutes. Keys are strings: DVC sorts a params
   # section's keys, and numbers and words do not sort together.
-  training_time: {"15000": mt_act_15k, "30000": mt_act_budget, "60000": mt_act_60k, final: mt_act}
+  training_time: {"15000": mt_act_15k, "30000": mt_act_budget, "60000": mt_act_60k, "120000": mt_act_120k,
+                  final: mt_act}
   data_size: {}               # trajectory fraction -> eval (L1); the data-size runs are off by default (runs)
   time_budget_min: 180        # the issue's budget for the whole default study on 2 cores
   target_success: 0.6         # the study's goal for MT-ACT at L1 on this machine (not a paper number)
@@ -381,7 +386,7 @@ profiles:
     budgets: {main: {samples: 48}, ablation: {samples: 48}, heat_soup: {samples: 48}, plasticity: {samples: 48}}
     training_data: {val_fraction: 0.2}
     runs:
-      mt_act: {train_to: {samples: 96}, trainer: {snapshot_samples: [16, 64]}}   # the snapshot evals run too
+      mt_act: {train_to: {samples: 128}, trainer: {snapshot_samples: [16, 64, 96]}}   # the snapshot evals run too
     report: {time_budget_min: 10}
     audit: {tasks: [slide_open_drawer_l2r, pick_butter_drawer, flap_open_oven], levels: [L1], horizon: 8,
             episodes: {random: 1}, workers: 1}
@@ -408,6 +413,7 @@ profiles:
       abl_frac50: {episodes: 1}
       mt_act_15k: {episodes: 1, checkpoint: snapshot_16samples.pt}
       mt_act_60k: {episodes: 1, checkpoint: snapshot_64samples.pt}
+      mt_act_120k: {episodes: 1, checkpoint: snapshot_96samples.pt}
     policies:
       mt_act: {image_hw: [40, 72], backbone_widths: [8, 8, 16, 16], dim_model: 32, dim_feedforward: 64,
                n_heads: 2, n_encoder_layers: 1, n_decoder_layers: 1, n_vae_encoder_layers: 1}
