@@ -208,7 +208,8 @@ def run_estimate(params_file: str | os.PathLike, here: Mapping[str, Any]) -> dic
 def print_estimate(out: Mapping[str, Any]) -> None:
     here = out["here"]
     m = here["machine"]
-    print(f"this machine: {m['cpu_model']} ({m['cpu_kind']}), {here['threads']} threads, {here['precision']}: "
+    name = m["cpu_kind"] if m["cpu_kind"].startswith(m["cpu_model"]) else f"{m['cpu_model']} ({m['cpu_kind']})"
+    print(f"this machine: {name}, {here['threads']} threads, {here['precision']}: "
           f"MT-ACT trains {here['train_samples_per_s']:.0f} samples/s, the env steps {here['env_steps_per_s']:.0f}/s")
     if "total_minutes" in out:
         parts = ", ".join(f"{k} {v:.0f}" for k, v in out["minutes"].items())
