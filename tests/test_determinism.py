@@ -50,15 +50,30 @@ def _study(root: Path, workers: int) -> Path:
     return root
 
 
+def _study_in(root: Path, workers: int) -> None:  # a spawned process's entry: the study from a fresh start
+    import os
+
+    os.environ.pop("ROBOAGENT_SCALE", None)
+    os.chdir(root)
+    _study(root, workers)
+
+
 @pytest.mark.slow  # two small collections, augmentations and dataset notebooks (about a minute)
-def test_collect_augment_and_the_dataset_notebook_regenerate_the_same_bytes(tmp_path, monkeypatch):
-    monkeypatch.delenv("ROBOAGENT_SCALE", raising=False)
+def test_collect_augment_and_the_dataset_notebook_regenerate_the_same_bytes(tmp_path):
+    # Each run in a fresh process, as a stage runs: in a test process that had run other rendering tests,
+    # an in-process collect once rendered other images (a fresh process, as every stage is, did not).
+    import multiprocessing as mp
+
+    ctx = mp.get_context("spawn")
     roots = []
     for name, workers in (("a", 1), ("b", 2)):   # the worker count is not an input of the data either
         root = tmp_path / name
         root.mkdir()
-        monkeypatch.chdir(root)
-        roots.append(_study(root, workers))
+        p = ctx.Process(target=_study_in, args=(root, workers))
+        p.start()
+        p.join(timeout=600)
+        assert p.exitcode == 0, f"the study run {name} failed (exit {p.exitcode})"
+        roots.append(root)
     a, b = roots
 
     data = assert_same_files(a / "data" / "roboset_sim", b / "data" / "roboset_sim")
