@@ -50,7 +50,8 @@ def test_estimate_scales_by_work_and_speed(monkeypatch):
         {"stage": "total", "name": "", "seconds": 360.0, "note": ""}])
     # no summaries: every run takes the per-sample time of... none known -> runs without estimate
     out = est.estimate("params.yaml", {"train_samples_per_s": 50.0, "env_steps_per_s": 35.0},
-                       {"train_samples_per_s": 100.0, "env_steps_per_s": 70.0}, rt, committed_wall_s=420.0)
+                       {"train_samples_per_s": 100.0, "env_steps_per_s": 70.0}, rt, committed_wall_s=420.0,
+                       eval_timings={"mt_act": {"episodes": 100, "elapsed_s": 100.0}})
     assert out["train_ratio"] == 2.0 and out["env_ratio"] == 2.0
     assert out["minutes"]["evaluate"] == pytest.approx(200 * 1.0 * 2 / 60)
     assert out["minutes"]["collect"] == pytest.approx(60 * 2 / 60)

@@ -100,22 +100,12 @@ def _planned_episodes(params_file: str | os.PathLike) -> dict[str, int]:
     return out
 
 
-def _count(note: str, unit: str) -> float | None:
-    """The number before ``unit`` in a run-times note ("625 steps", "125 episodes, 91/min")."""
-    words = str(note).replace(",", " ").split()
-    for i, w in enumerate(words[1:], 1):
-        if w.startswith(unit):
-            try:
-                return float(words[i - 1])
-            except ValueError:
-                return None
-    return None
-
-
 def estimate(params_file: str | os.PathLike, here: Mapping[str, Any], reference: Mapping[str, Any],
-             run_times: pd.DataFrame, committed_wall_s: float | None) -> dict[str, Any]:
+             run_times: pd.DataFrame, committed_wall_s: float | None,
+             eval_timings: Mapping[str, Mapping[str, Any]] | None = None) -> dict[str, Any]:
     """Minutes per stage kind on this machine (``here``) from the committed stage times measured
-    on ``reference``'s machine (both ``measure()`` records)."""
+    on ``reference``'s machine (both ``measure()`` records); ``eval_timings``: the committed
+    evaluations' timing records (``study.load_eval_timings``: episodes per evaluation)."""
     from ..params import load_params
 
     params = load_params(params_file)
@@ -151,8 +141,9 @@ def estimate(params_file: str | os.PathLike, here: Mapping[str, Any], reference:
     kinds["train"] = train_s
 
     ev = rt[rt["stage"] == "evaluate"].set_index("name")
-    per_episode = {name: float(r["seconds"]) / n for name, r in ev.iterrows()
-                   if (n := _count(r["note"], "episodes"))}
+    counts = {name: (t or {}).get("episodes") for name, t in dict(eval_timings or {}).items()}
+    per_episode = {name: float(r["seconds"]) / float(counts[name]) for name, r in ev.iterrows()
+                   if counts.get(name)}
     typical = statistics.median(per_episode.values()) if per_episode else float("nan")
     kinds["evaluate"] = sum(n * per_episode.get(name, typical) for name, n in episodes.items()) * env_ratio
 
@@ -202,7 +193,10 @@ def run_estimate(params_file: str | os.PathLike, here: Mapping[str, Any]) -> dic
     reference = reference_speeds()
     if reference is None or not RUN_TIMES.exists():
         return {"here": dict(here)}
-    return estimate(params_file, here, reference, pd.read_csv(RUN_TIMES), committed_wall_s())
+    from .study import load_eval_timings
+
+    return estimate(params_file, here, reference, pd.read_csv(RUN_TIMES), committed_wall_s(),
+                    load_eval_timings(Path("results/evaluation")))
 
 
 def print_estimate(out: Mapping[str, Any]) -> None:
