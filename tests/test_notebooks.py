@@ -70,6 +70,16 @@ def test_images_are_downsized_until_the_notebook_fits_and_stay_images():
         notebooks.fit_images(_notebook(_image_output("image/png", _png(300, 200))), 100)
 
 
+def test_a_path_under_this_machines_own_top_folder_is_found(monkeypatch):
+    # a checkout (and its virtual environment) under a folder no list names, as CI keeps it under /check
+    monkeypatch.setattr(sys, "prefix", "/check/work/main/.venv")
+    text = "/check/work/main/.venv/lib/python3.11/site-packages/torch/x.py:1: UserWarning: x\n"
+    nb = _notebook(nbformat.v4.new_output("stream", name="stderr", text=text))
+    assert notebooks.absolute_paths(nb) == ["cell 1: /check/work"]
+    monkeypatch.setattr(sys, "prefix", "/usr")
+    assert notebooks.absolute_paths(nb) == []
+
+
 def test_the_committed_copy_holds_no_path_of_the_machine_and_no_timing(tmp_path):
     root = tmp_path / "repo"
     here = str(root.resolve())

@@ -51,8 +51,8 @@ IMAGE_TYPES = ("image/png", "image/gif", "image/jpeg")
 SCRATCH_SKIP = (".git", ".dvc", "dvc.yaml", "dvc.lock", "build", "results")
 #: The tag of the cell a scratch run opens with.
 SCRATCH_TAG = "scratch-note"
-#: An absolute path of a machine in a committed notebook's text (a traceback, a warning, a printed path).
-ABSOLUTE_PATH = re.compile(r"(?<![\w.~:/-])/(?:home|root|work|tmp|usr|opt|var|mnt|srv|Users|private)/[\w.-]+")
+#: The top folders under which a machine's paths live (this machine's own are added: ``absolute_path_pattern``).
+MACHINE_TOP_FOLDERS = ("home", "root", "work", "tmp", "usr", "opt", "var", "mnt", "srv", "Users", "private")
 
 
 # --------------------------------------------------------------------------------------
@@ -221,8 +221,23 @@ def scrub(nb, roots: Iterable[str | os.PathLike] = ()) -> None:
         container[key] = _replace(container[key], pairs)
 
 
+def absolute_path_pattern() -> re.Pattern:
+    """An absolute path of a machine in a committed notebook's text (a traceback, a warning, a printed
+    path): under one of ``MACHINE_TOP_FOLDERS`` or under the top folder of one of this machine's paths
+    (``machine_paths``: the Python installation, the home and temporary folders, the working folder),
+    wherever the machine keeps them (a checkout under ``/check`` or ``/builds``)."""
+    tops = set(MACHINE_TOP_FOLDERS)
+    for path, _ in machine_paths([Path.cwd()]):
+        parts = Path(path).parts
+        if len(parts) > 1:
+            tops.add(parts[1])
+    alternatives = "|".join(re.escape(t) for t in sorted(tops))
+    return re.compile(rf"(?<![\w.~:/-])/(?:{alternatives})/[\w.-]+")
+
+
 def absolute_paths(nb) -> list[str]:
-    """Every absolute path of a machine (``ABSOLUTE_PATH``) in the outputs of ``nb``, with its cell."""
+    """Every absolute path of a machine (``absolute_path_pattern``) in the outputs of ``nb``, with its cell."""
+    pattern = absolute_path_pattern()
     found = []
     for i, cell in enumerate(nb.cells):
         for out in cell.get("outputs", []):
@@ -231,7 +246,7 @@ def absolute_paths(nb) -> list[str]:
             for text in texts:
                 text = "\n".join(text) if isinstance(text, list) else text
                 if isinstance(text, str):
-                    found += [f"cell {i}: {m.group(0)}" for m in ABSOLUTE_PATH.finditer(text)]
+                    found += [f"cell {i}: {m.group(0)}" for m in pattern.finditer(text)]
     return found
 
 
