@@ -8,7 +8,9 @@
 3. One row appended to ``results/repro_calls.csv``: start, end, wall seconds, exit status, the
    arguments and this machine's figures (CPU kind, threads, precision, samples/s, steps/s), so
    a study that spans sittings sums its calls and later estimates know the machine it ran on.
-   A file of an older layout gets the new columns (its rows leave them empty).
+   A file of an older layout gets the new columns (its rows leave them empty). A call that re-ran
+   ``collect`` (the first stage: a study from an empty cache, or with new demonstrations) starts a new
+   generation: the rows of earlier calls, which describe results it replaced, are dropped.
 
 The exit status is ``dvc repro``'s.
 """
@@ -30,10 +32,11 @@ COLUMNS = ("start_utc", "end_utc", "wall_s", "rc", "args", "cpu_kind", "threads"
            "train_samples_per_s", "env_steps_per_s")
 
 
-def append_call(path: Path, row: Mapping[str, Any]) -> None:
-    """Append ``row`` to the calls file, upgrading an older header to ``COLUMNS`` (atomically)."""
+def append_call(path: Path, row: Mapping[str, Any], new_generation: bool = False) -> None:
+    """Append ``row`` to the calls file, upgrading an older header to ``COLUMNS`` (atomically); with
+    ``new_generation`` the earlier rows are dropped (the call replaced the results they describe)."""
     rows: list[dict[str, Any]] = []
-    if path.exists():
+    if path.exists() and not new_generation:
         with path.open(newline="") as f:
             rows = list(csv.DictReader(f))
     rows.append({k: row.get(k, "") for k in COLUMNS})
@@ -48,6 +51,15 @@ def append_call(path: Path, row: Mapping[str, Any]) -> None:
 
 def _utc() -> str:
     return dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def _lock_entry(stage: str, lock: Path = Path("dvc.lock")) -> Any:
+    """``stage``'s entry in ``dvc.lock`` (None where it has none)."""
+    import yaml
+
+    if not lock.exists():
+        return None
+    return (yaml.safe_load(lock.read_text()) or {}).get("stages", {}).get(stage)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -66,7 +78,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"(no estimate: {type(err).__name__}: {err})")
         sys.stdout.flush()
     start, t0 = _utc(), time.monotonic()
+    collect_before = _lock_entry("collect")
     rc = subprocess.call(["dvc", "repro", *args])
+    collect_after = _lock_entry("collect")
     machine = here.get("machine") or {}
     append_call(CALLS, {
         "start_utc": start, "end_utc": _utc(), "wall_s": round(time.monotonic() - t0), "rc": rc,
@@ -74,7 +88,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "precision": here.get("precision", ""),
         "train_samples_per_s": "" if "train_samples_per_s" not in here else round(here["train_samples_per_s"], 1),
         "env_steps_per_s": "" if "env_steps_per_s" not in here else round(here["env_steps_per_s"], 1),
-    })
+    }, new_generation=collect_after is not None and collect_after != collect_before)
     return rc
 
 

@@ -2,6 +2,7 @@
 
 import csv
 import json
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -21,6 +22,27 @@ def test_append_call_upgrades_an_old_header_and_keeps_the_rows(tmp_path):
     assert rows[0]["wall_s"] == "3600" and rows[0]["cpu_kind"] == ""
     assert rows[1]["rc"] == "1" and rows[1]["train_samples_per_s"] == "101.5"
     assert not list(tmp_path.glob("*.tmp"))
+
+
+@pytest.mark.parametrize("reruns_collect", [False, True])
+def test_a_call_that_reruns_collect_starts_a_new_generation_of_calls(tmp_path, monkeypatch, reruns_collect):
+    import roboagent_study.repro as repro
+
+    monkeypatch.chdir(tmp_path)
+    Path("dvc.lock").write_text("schema: '2.0'\nstages:\n  collect:\n    outs: [{path: data, md5: old}]\n")
+    append_call(repro.CALLS, {"start_utc": "earlier", "wall_s": 4000, "rc": 0})
+
+    def fake_dvc(cmd):
+        assert cmd[:2] == ["dvc", "repro"]
+        if reruns_collect:
+            Path("dvc.lock").write_text("schema: '2.0'\nstages:\n  collect:\n    outs: [{path: data, md5: new}]\n")
+        return 0
+
+    monkeypatch.setattr(repro.subprocess, "call", fake_dvc)
+    assert repro.main(["--no-estimate"]) == 0
+    with repro.CALLS.open(newline="") as f:
+        starts = [r["start_utc"] for r in csv.DictReader(f)]
+    assert len(starts) == (1 if reruns_collect else 2) and ("earlier" in starts) != reruns_collect
 
 
 def test_reference_speeds_from_calls_else_benchmarks(tmp_path):
