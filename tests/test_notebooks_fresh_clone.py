@@ -1,8 +1,8 @@
 """Exploring never destroys: every study notebook run by hand (``roboagent-study notebook NN``, what
 ``make lab`` invites) on a copy of a fresh clone (the tracked files only: no data sets, no runs, no
-recorded rollouts) leaves ``git status`` clean. The notebooks that read only committed results (03-07)
-run to the end in their scratch copy and say so first; those that need the data sets (01, 02) stop
-with an error naming what is missing."""
+recorded rollouts) leaves ``git status`` clean. The notebooks that read only committed results (02-07;
+02 reads the augment stage's committed log, ``results/timings/augment.json``) run to the end in their
+scratch copy and say so first; the one that needs the data set (01) stops with an error naming it."""
 
 import os
 import subprocess
@@ -18,7 +18,7 @@ from roboagent_study import notebooks
 REPO = Path(__file__).resolve().parents[1]
 SRC = Path(notebooks.__file__).resolve().parents[1]
 #: The notebooks that need a data set the clone lacks (the stage's own error says which).
-NEED_DATA = {"01_dataset": "data/roboset_sim", "02_augmentation": "augment.json is missing"}
+NEED_DATA = {"01_dataset": "data/roboset_sim"}
 pytestmark = pytest.mark.slow  # seven kernels on the committed results (a few minutes on 2 cores)
 
 
