@@ -1,5 +1,6 @@
 """Shared test setup: headless rendering, one thread per test process, reference files."""
 
+import functools
 import json
 import os
 from pathlib import Path
@@ -30,26 +31,24 @@ def pytest_collection_modifyitems(config, items):
     items.sort(key=lambda item: rank.get(item.path.name, len(FIRST)))  # stable: the rest keep their order
 
 
-_CURRENT: list[str] = []
-
-
+@functools.cache
 def committed_results_gap() -> str:
     """Why the committed ``results/`` are not a generation of the current pipeline ('' if they are): an
     executed notebook copy (``results/notebooks/``) or an evaluation of params.yaml's ``evals`` missing.
     Between a change of the pipeline's layout and the default study's re-run they are an earlier one."""
-    if not _CURRENT:
-        import yaml
+    import yaml
 
-        stages = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
-        notebooks = [o for st in stages.values() if isinstance(st, dict) for o in st.get("outs") or []
-                     if isinstance(o, str) and o.startswith("results/notebooks/")]
-        missing = [o for o in notebooks if not (REPO / o).is_file()]
-        evals = yaml.safe_load((REPO / "params.yaml").read_text()).get("evals") or {}
-        missing += [f"results/evaluation/{e}" for e in evals
-                    if not (REPO / "results" / "evaluation" / e / "episodes.csv").is_file()]
-        _CURRENT.append(f"the committed results are an earlier generation (missing: {', '.join(missing[:4])}"
-                        f"{' ...' if len(missing) > 4 else ''}); the default study's re-run writes them" if missing else "")
-    return _CURRENT[0]
+    stages = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
+    notebooks = [o for st in stages.values() if isinstance(st, dict) for o in st.get("outs") or []
+                 if isinstance(o, str) and o.startswith("results/notebooks/")]
+    missing = [o for o in notebooks if not (REPO / o).is_file()]
+    evals = yaml.safe_load((REPO / "params.yaml").read_text()).get("evals") or {}
+    missing += [f"results/evaluation/{e}" for e in evals
+                if not (REPO / "results" / "evaluation" / e / "episodes.csv").is_file()]
+    if not missing:
+        return ""
+    return (f"the committed results are an earlier generation (missing: {', '.join(missing[:4])}"
+            f"{' ...' if len(missing) > 4 else ''}); the default study's re-run writes them")
 
 
 def pytest_runtest_setup(item):

@@ -141,7 +141,7 @@ def estimate(params_file: str | os.PathLike, here: Mapping[str, Any], reference:
     kinds["train"] = train_s
 
     ev = rt[rt["stage"] == "evaluate"].set_index("name")
-    counts = {name: (t or {}).get("episodes") for name, t in dict(eval_timings or {}).items()}
+    counts = {name: (t or {}).get("episodes") for name, t in (eval_timings or {}).items()}
     per_episode = {name: float(r["seconds"]) / float(counts[name]) for name, r in ev.iterrows()
                    if counts.get(name)}
     typical = statistics.median(per_episode.values()) if per_episode else float("nan")
