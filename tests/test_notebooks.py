@@ -71,11 +71,12 @@ def test_images_are_downsized_until_the_notebook_fits_and_stay_images():
 
 
 def test_a_path_under_this_machines_own_top_folder_is_found(monkeypatch):
-    # a checkout (and its virtual environment) under a folder no list names, as CI keeps it under /check
-    monkeypatch.setattr(sys, "prefix", "/check/work/main/.venv")
-    text = "/check/work/main/.venv/lib/python3.11/site-packages/torch/x.py:1: UserWarning: x\n"
+    # a checkout (and its virtual environment) under a folder no list names, as CI keeps it under /check;
+    # a made-up name, so that the folder this test itself runs in (CI's /check) does not find it anyway
+    monkeypatch.setattr(sys, "prefix", "/ckout7/work/main/.venv")
+    text = "/ckout7/work/main/.venv/lib/python3.11/site-packages/torch/x.py:1: UserWarning: x\n"
     nb = _notebook(nbformat.v4.new_output("stream", name="stderr", text=text))
-    assert notebooks.absolute_paths(nb) == ["cell 1: /check/work"]
+    assert notebooks.absolute_paths(nb) == ["cell 1: /ckout7/work"]
     monkeypatch.setattr(sys, "prefix", "/usr")
     assert notebooks.absolute_paths(nb) == []
 
