@@ -190,17 +190,18 @@ budgets:
 # trains one run per seed (the first in runs/<run>, the others in runs/<run>/seed<k>; evaluate
 # them with an eval of `checkpoint: seed<k>/best.pt` and list them in `report.seeds`).
 runs:
-  # the universal policy: it trains on past the main budget to `train_to` (200k samples, ~32 min at ~105
+  # the universal policy: it trains on past the main budget to `train_to` (300k samples, ~33 min at ~150
   # samples/s) and keeps budget.pt, its weights at the main budget, which the equal-budget comparisons
   # evaluate (evals.mt_act_budget); its snapshots by samples seen (15k, 60k, 120k) with budget.pt and the final
-  # weights are the training-time sweep (report.training_time), the same run's weights at 5 points. 200k: a
-  # side run of this recipe on the 38 tasks (no augmented copies, cosine over 60k, L1 x 3 a task) measured
-  # 9% at 15k, 26% at 30k, 40% at 60k samples (+17.5 and +14.0 points a doubling), so 60% needs about 3 more
-  # doublings' worth of the first two
+  # weights are the training-time sweep (report.training_time), the same run's weights at 5 points. 300k: the
+  # generation before trained this recipe to 200k, its sweep (L1 on the first 3 episodes of every task, the
+  # final on all 10) rose by about 19 points a doubling from 60k to 200k and ended under 60% L1; 300k is
+  # 0.6 of a doubling more, what the 120-150 minutes of the whole study leave on a fast machine (the
+  # estimate of `python -m roboagent_study.analysis.estimate` printed ~128 min here at 162 samples/s)
   # MT-ACT's learning rate: 5e-4 against the trainer's 2e-4 and stem_maxpool off, each trained 9 min side by
   # side on the 8 ablation tasks' demonstrations: L1 18/40 against 4/40 and 0/40 (notes in
   # results/benchmarks/NOTE.md); every MT-ACT and single-task ACT run takes it (&act_trainer)
-  mt_act: {policy: mt_act, budget: main, train_to: {samples: 200000},
+  mt_act: {policy: mt_act, budget: main, train_to: {samples: 300000},
            trainer: {lr: 5.0e-4, snapshot_samples: [15000, 60000, 120000]}}
   mt_act_noaug: {policy: mt_act, budget: main, data: {augmented_copies: 0}, trainer: &act_trainer {lr: 5.0e-4}}
   # baselines (paper: VIL and RT-1 without augmentation, CACTI with its scene augmentations)
@@ -296,7 +297,7 @@ evals:
   rt1: {run: rt1, tasks_by_level: {<<: *main_l2}, episodes: 3}
   bet: {run: bet, tasks_by_level: {<<: *main_l2}, episodes: 3}
   # success against training: the universal policy's weights at 15k, 60k and 120k samples seen (with
-  # budget.pt at 30k and the final 200k: report.training_time), on the first 3 of its 10 episodes of every task
+  # budget.pt at 30k and the final 300k: report.training_time), on the first 3 of its 10 episodes of every task
   mt_act_15k: {run: mt_act, checkpoint: snapshot_15000samples.pt, levels: [L1], episodes: 3, videos_per_level: 0}
   mt_act_60k: {run: mt_act, checkpoint: snapshot_60000samples.pt, levels: [L1], episodes: 3, videos_per_level: 0}
   mt_act_120k: {run: mt_act, checkpoint: snapshot_120000samples.pt, levels: [L1], episodes: 3, videos_per_level: 0}
